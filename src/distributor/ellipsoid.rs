@@ -1,0 +1,1 @@
+//! STUB: ellipsoids (1)-(20).

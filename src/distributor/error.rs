@@ -1,0 +1,84 @@
+//! Bad input to the distributor: an `Err` that names the arm and the field and says how to fix it.
+//!
+//! Solver outcomes (optimal, infeasible, singular, iteration limit) are *not* errors: they are
+//! [`crate::distributor::Status`] values inside a [`crate::distributor::Distribution`].
+
+use thiserror::Error;
+
+/// Why a problem was rejected before any solver saw it.
+///
+/// Every variant carries the arm name (or `None` for object-level fields) and the field name
+/// as it appears in the problem file (`jacobian`, `bias`, `power_cap`, ...).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum InputError {
+    /// The problem has no arms.
+    #[error("the problem has no arms: give at least one entry in `arms`")]
+    NoArms,
+
+    /// The task dimension `m` (length of `object_wrench`) is outside 1..=6.
+    #[error(
+        "`object_wrench` has {got} entries; the task dimension m must be 1..=6 \
+         (6 for a spatial wrench [force; moment], 3 for a planar one [fx, fy, mz])"
+    )]
+    TaskDimension { got: usize },
+
+    /// A field has the wrong number of rows, columns or entries.
+    #[error("arm `{arm}`: field `{field}` has {got}, expected {expected}")]
+    Shape { arm: String, field: &'static str, expected: String, got: String },
+
+    /// A number is NaN or infinite.
+    #[error("{}`{field}` is {value}: every number must be finite", arm_prefix(arm))]
+    NotFinite { arm: Option<String>, field: String, value: f64 },
+
+    /// A power cap is negative.
+    #[error("arm `{arm}`: `power_cap` is {value}; a cap must be >= 0 (omit it for no cap)")]
+    NegativeCap { arm: String, value: f64 },
+
+    /// A weight or torque limit entry is zero or negative.
+    #[error("arm `{arm}`: `{field}[{index}]` is {value}; it must be > 0")]
+    NotPositive { arm: String, field: &'static str, index: usize, value: f64 },
+
+    /// The arm has fewer joints than the task dimension: `J_k J_k^T` is singular for every pose.
+    #[error(
+        "arm `{arm}`: `jacobian` has {joints} columns (joints) but the task dimension is {m}; \
+         each arm needs n_k >= m joints to hold a rigid grasp"
+    )]
+    Underactuated { arm: String, joints: usize, m: usize },
+
+    /// Two arms share a name.
+    #[error("two arms are named `{name}`: arm names must be unique")]
+    DuplicateName { name: String },
+
+    /// The chosen method cannot take a problem this large.
+    #[error("method `{method}` refuses N = {arms} arms: {reason}")]
+    TooManyArms { method: &'static str, arms: usize, reason: String },
+
+    /// A setting is out of range.
+    #[error("setting `{field}` is {value}: {reason}")]
+    Setting { field: &'static str, value: f64, reason: &'static str },
+}
+
+fn arm_prefix(arm: &Option<String>) -> String {
+    match arm {
+        Some(a) => format!("arm `{a}`: "),
+        None => String::new(),
+    }
+}
+
+/// Check that every number in `values` is finite; `field` names the field, and the index of
+/// the first bad entry is appended as `field[i]` when `values` has more than one entry.
+pub(crate) fn check_finite(
+    arm: Option<&str>,
+    field: &str,
+    values: &[f64],
+) -> Result<(), InputError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(InputError::NotFinite {
+            arm: arm.map(str::to_owned),
+            field: if values.len() > 1 { format!("{field}[{i}]") } else { field.to_owned() },
+            value: values[i],
+        }),
+    }
+}

@@ -1,0 +1,13 @@
+//! coload: an evaluation harness for optimal load distribution among N >= 3 cooperating robot
+//! arms that rigidly hold one object (Suh et al., see `../shared/paper/THEORY.md`).
+//!
+//! Conventions everywhere in this API: wrenches `[force; moment]`, twists `[linear; angular]`,
+//! world frame, at the object reference point `O`. SI units.
+//!
+//! - [`distributor`]: the load-distribution mathematics (no MuJoCo).
+//! - `sim` (feature `sim`): the only code that touches MuJoCo.
+
+pub mod distributor;
+
+#[cfg(feature = "sim")]
+pub mod sim;

@@ -1,0 +1,3 @@
+//! The only code that touches MuJoCo (through mujoco-rs). Feature `sim`.
+
+pub mod version;
