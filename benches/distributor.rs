@@ -1,1 +1,55 @@
-fn main(){}
+//! Each distribution method for N in {3, 4, 8, 16, 32, 64} arms, m = 6, seeded inputs, one
+//! core, side by side in one run: `cargo bench --bench distributor`.
+//!
+//! Problems: random well-conditioned 6 x 6 Jacobians and biases (tests/common), the object
+//! wrench of a 2 kg box plus a random disturbance; caps at 0.8 x the unconstrained per-arm
+//! power for every third arm (so caps bind) and 3 x for the rest. `paper` is exponential in
+//! N: it runs up to N = 8 (N = 16 would visit up to 65,536 subsets).
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use coload::distributor::{Arm, Method, Problem, Settings, distribute};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+
+const SIZES: [usize; 6] = [3, 4, 8, 16, 32, 64];
+
+/// A seeded problem with binding caps.
+pub fn capped_problem(n_arms: usize, seed: u64) -> Problem {
+    let p = common::random_problem(seed, n_arms, 6, 6);
+    let d = distribute(&p, Method::Unconstrained, &Settings::default()).unwrap();
+    let arms: Vec<Arm> = p
+        .arms()
+        .iter()
+        .enumerate()
+        .map(|(k, a)| {
+            let f = if k % 3 == 0 { 0.8 } else { 3.0 };
+            a.clone().with_power_cap(f * d.powers[k])
+        })
+        .collect();
+    Problem::new(p.object_wrench().clone(), arms).unwrap()
+}
+
+fn methods(c: &mut Criterion) {
+    let settings = Settings::default();
+    let mut g = c.benchmark_group("distribute");
+    g.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2)).sample_size(50);
+    for n in SIZES {
+        let p = capped_problem(n, 42 + n as u64);
+        for m in Method::ALL {
+            if m == Method::Paper && n > 8 {
+                continue;
+            }
+            g.bench_with_input(BenchmarkId::new(m.as_str(), n), &p, |b, p| {
+                b.iter(|| distribute(black_box(p), m, &settings).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, methods);
+criterion_main!(benches);

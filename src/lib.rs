@@ -8,6 +8,7 @@
 //! - `sim` (feature `sim`): the only code that touches MuJoCo.
 
 pub mod distributor;
+pub mod report;
 
 #[cfg(feature = "sim")]
 pub mod sim;

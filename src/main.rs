@@ -1,1 +1,108 @@
-fn main() {}
+//! `coload`: the command line. Thin: parsing and exit codes; the work is in the library.
+//!
+//! Exit status: 0 success (`optimal`); 2 bad input (message on stderr names the file and
+//! field); 3 a valid answer that no distribution exists (`infeasible`, `singular`); 4 the
+//! solver stopped at its iteration limit.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand, ValueEnum};
+
+use coload::distributor::{self, Method, Status, spec};
+
+#[derive(Parser)]
+#[command(name = "coload", version, about = "Optimal load distribution among cooperating robot arms")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+enum Format {
+    Json,
+    Table,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Distribute an object wrench among arms (problem file: JSON or YAML).
+    Distribute {
+        /// Problem file (see README, "Problem files").
+        file: PathBuf,
+        /// Method: unconstrained, paper, dual, socp, balanced, equal.
+        #[arg(long, short, default_value = "dual", value_parser = parse_method)]
+        method: Method,
+        /// Output format.
+        #[arg(long, short, value_enum, default_value = "json")]
+        format: Format,
+    },
+    /// Single- and multi-arm manipulability and force ellipsoids (1)-(20) of a problem's arms.
+    Ellipsoid {
+        /// Problem file (the same format as `distribute`).
+        file: PathBuf,
+        /// Output format.
+        #[arg(long, short, value_enum, default_value = "json")]
+        format: Format,
+    },
+    /// Print the versions of coload and of the MuJoCo library it runs with.
+    Version,
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    s.parse()
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("coload: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Distribute { file, method, format } => {
+            let (problem, settings) = spec::load(&file)?;
+            let mut d = distributor::distribute(&problem, method, &settings)
+                .with_context(|| format!("{}", file.display()))?;
+            // Every result on a capped problem reports s*, whatever the method.
+            if problem.has_caps() && d.cap_scale_needed.is_none() && d.status != Status::Singular {
+                d.cap_scale_needed =
+                    distributor::distribute(&problem, Method::Balanced, &settings)?.cap_scale_needed;
+            }
+            match format {
+                Format::Json => println!("{}", serde_json::to_string_pretty(&d)?),
+                Format::Table => print!("{}", coload::report::distribution_table(&d)),
+            }
+            Ok(ExitCode::from(match d.status {
+                Status::Optimal => 0,
+                Status::Infeasible | Status::Singular => 3,
+                Status::IterationLimit => 4,
+            }))
+        }
+        Command::Ellipsoid { file, format } => {
+            let (problem, _) = spec::load(&file)?;
+            // ELLIPSOID-PENDING
+            let _ = (problem, format);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Version => {
+            println!("coload {}", env!("CARGO_PKG_VERSION"));
+            #[cfg(feature = "sim")]
+            println!(
+                "MuJoCo {} (built for {})",
+                coload::sim::version::mujoco_version(),
+                coload::sim::version::EXPECTED_MUJOCO
+            );
+            #[cfg(not(feature = "sim"))]
+            println!("MuJoCo: not linked (built without the `sim` feature)");
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

@@ -1,7 +1,9 @@
 //! `unconstrained`: the closed-form minimum-power distribution (29)-(38), in its general form
 //! (weights, redundant arms) through the reduction of `reduced.rs`; and `equal`, the baseline.
 
-use nalgebra::{Cholesky, DefaultAllocator, DimName, OVector, allocator::Allocator};
+use nalgebra::{DefaultAllocator, DimName, OVector, allocator::Allocator};
+
+use super::spd;
 
 use super::reduced::Reduced;
 use super::solution::ReducedSolution;
@@ -18,14 +20,14 @@ where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
     let m_total = r.m_of(&[]);
-    let Some(chol) = Cholesky::new(m_total) else {
+    let Some(chol) = spd::cholesky(&m_total) else {
         // M is a sum of positive definite matrices, so this only happens through overflow.
         let mut s = ReducedSolution::optimal(Vec::new());
         s.status = Status::Singular;
         return s;
     };
     // (36): z = M^-1 alpha, f_i = A_i^-1 z.
-    let z = chol.solve(&r.alpha);
+    let z = spd::solve(&chol, &r.alpha);
     let f: Vec<OVector<f64, D>> = r.a_inv.iter().map(|ai| ai * &z).collect();
     let mut s = ReducedSolution::optimal(f);
     s.equality_multiplier = Some(z * -2.0);

@@ -25,6 +25,7 @@ pub mod problem;
 pub mod reduced;
 pub mod solution;
 pub mod spec;
+pub mod spd;
 pub mod status;
 
 use std::time::Instant;

@@ -13,7 +13,9 @@
 //! `sum F_k = w_obj` (22) becomes `sum f_k = alpha`, `alpha = w_obj + sum_k o_k` (26), and a
 //! cap `P_k <= P_k,max` becomes `f_k^T A_k f_k <= P_k,max - r_k` (39).
 
-use nalgebra::{Cholesky, DefaultAllocator, DimName, OMatrix, OVector, allocator::Allocator};
+use nalgebra::{DefaultAllocator, DimName, OMatrix, OVector, allocator::Allocator};
+
+use super::spd;
 
 use super::problem::Problem;
 
@@ -102,19 +104,19 @@ where
                 }
             }
             let singular = SingularArm { arm: k, condition: f64::INFINITY };
-            let Some(chol) = Cholesky::new(a.clone()) else { return Err(singular) };
-            let a_inv = chol.inverse();
+            let Some(chol) = spd::cholesky(&a) else { return Err(singular) };
+            let a_inv = spd::inverse_from_cholesky(&chol);
             // cond_F(A) = ||A||_F ||A^-1||_F bounds cond_2(A) within a factor m; cond(J W^1/2)
             // is its square root.
             let condition = (a.norm() * a_inv.norm()).sqrt();
             if !condition.is_finite() || condition > max_condition {
                 return Err(SingularArm { arm: k, condition });
             }
-            let o = chol.solve(&b);
+            let o = spd::solve(&chol, &b);
             let residual = (ctwc - b.dot(&o)).max(0.0);
             out.alpha += &o;
             out.cap.push(arm.power_cap.map(|p| p - residual));
-            out.a_chol.push(chol.unpack());
+            out.a_chol.push(chol);
             out.a.push(a);
             out.a_inv.push(a_inv);
             out.offset.push(o);

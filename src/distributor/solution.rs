@@ -202,7 +202,10 @@ where
         wrenches.column_mut(k).copy_from_slice(fk.as_slice());
         let p = arm.power(tau.as_slice());
         if let Some(cap) = arm.power_cap {
-            if p >= cap * (1.0 - ACTIVE_TOL) - 1e-12 && sol.status != Status::Infeasible {
+            if method.enforces_caps()
+                && p >= cap * (1.0 - ACTIVE_TOL) - 1e-12
+                && sol.status != Status::Infeasible
+            {
                 active.push(Active::PowerCap { arm: k });
             }
         }
@@ -210,7 +213,7 @@ where
             let mut u: f64 = 0.0;
             for (j, (t, l)) in tau.iter().zip(lim.iter()).enumerate() {
                 u = u.max(t.abs() / l);
-                if t.abs() >= l * (1.0 - ACTIVE_TOL) {
+                if method.enforces_torque_limits() && t.abs() >= l * (1.0 - ACTIVE_TOL) {
                     active.push(if *t > 0.0 {
                         Active::TorqueUpper { arm: k, joint: j }
                     } else {

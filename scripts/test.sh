@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The whole test suite from a fresh clone: installs MuJoCo 3.17.0 if missing, then runs the pure
+# mathematics without MuJoCo (--no-default-features) and everything with it.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+scripts/install_mujoco.sh
+cargo test --locked --no-default-features
+cargo test --locked

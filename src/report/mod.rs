@@ -1,0 +1,5 @@
+//! Reports for people: plain-text tables (and, later, comparison plots).
+
+pub mod table;
+
+pub use table::distribution_table;

@@ -1,0 +1,129 @@
+//! The `coload` binary on the files in `tests/data/`: output shape, exit status, and error
+//! messages that name the file and the field.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn coload(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_coload")).args(args).output().expect("run coload")
+}
+
+fn data(name: &str) -> String {
+    let p: PathBuf = [env!("CARGO_MANIFEST_DIR"), "tests", "data", name].iter().collect();
+    p.to_string_lossy().into_owned()
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn distribute_json_has_every_documented_key() {
+    let out = coload(&["distribute", &data("planar.json"), "--method", "unconstrained"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    for key in [
+        "status", "method", "wrenches", "torques", "powers", "total_power", "multipliers",
+        "active_set", "cap_scale_needed", "internal_wrench", "iterations", "solve_time_ns",
+    ] {
+        assert!(v.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(v["status"], "optimal");
+    assert_eq!(v["method"], "unconstrained");
+    assert_eq!(v["wrenches"].as_array().unwrap().len(), 3);
+    assert_eq!(v["wrenches"][0].as_array().unwrap().len(), 3);
+    // The wrenches sum to the object wrench (22).
+    for r in 0..3 {
+        let s: f64 = (0..3).map(|k| v["wrenches"][k][r].as_f64().unwrap()).sum();
+        let want = [0.0, 9.81, 0.0][r];
+        assert!((s - want).abs() < 1e-9, "row {r}: {s}");
+    }
+}
+
+#[test]
+fn unconstrained_on_a_capped_problem_still_reports_the_cap_scale() {
+    let out = coload(&["distribute", &data("infeasible.json"), "--method", "unconstrained"]);
+    assert_eq!(out.status.code(), Some(0));
+    let v = json(&out);
+    // Identical unit arms: s* = |alpha|^2 / N^2 / P_max = 9.81^2 / 9.
+    let s = v["cap_scale_needed"].as_f64().expect("cap_scale_needed");
+    assert!((s - 9.81f64.powi(2) / 9.0).abs() < 1e-6, "{s}");
+}
+
+#[test]
+fn infeasible_caps_exit_3_with_the_scale_needed() {
+    let out = coload(&["distribute", &data("infeasible.json"), "--method", "dual"]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["status"], "infeasible");
+    let s = v["cap_scale_needed"].as_f64().unwrap();
+    assert!((s - 9.81f64.powi(2) / 9.0).abs() < 1e-6, "{s}");
+}
+
+#[test]
+fn singular_arm_exits_3_and_names_the_arm() {
+    let out = coload(&["distribute", &data("singular.json")]);
+    assert_eq!(out.status.code(), Some(3));
+    let v = json(&out);
+    assert_eq!(v["status"], "singular");
+    assert!(v["notes"][0].as_str().unwrap().contains("stretched"));
+}
+
+#[test]
+fn table_format_has_one_row_per_arm() {
+    let out = coload(&["distribute", &data("planar.json"), "--method", "unconstrained", "--format", "table"]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for arm in ["left", "right", "top"] {
+        assert_eq!(text.lines().filter(|l| l.starts_with(arm)).count(), 1, "{text}");
+    }
+    assert!(text.contains("util"));
+}
+
+#[test]
+fn shipped_example_runs_with_every_method() {
+    let file: PathBuf = [env!("CARGO_MANIFEST_DIR"), "experiments", "distribute", "tri_arm.yaml"].iter().collect();
+    for m in ["unconstrained", "paper", "dual", "socp", "balanced", "equal"] {
+        let out = coload(&["distribute", file.to_str().unwrap(), "--method", m]);
+        assert_eq!(out.status.code(), Some(0), "{m}: {}", stderr(&out));
+        assert_eq!(json(&out)["method"], m);
+    }
+}
+
+fn bad(file: &str, needles: &[&str]) {
+    let out = coload(&["distribute", &data(file)]);
+    assert_eq!(out.status.code(), Some(2), "{file}: {}", String::from_utf8_lossy(&out.stdout));
+    let err = stderr(&out);
+    assert!(err.contains(file), "{file}: message does not name the file: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{file}: message lacks `{n}`: {err}");
+    }
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn bad_input_names_the_file_and_the_field() {
+    bad("bad_nan.yaml", &["left", "bias[1]", "finite"]);
+    bad("bad_bias_length.json", &["left", "bias", "3 entries"]);
+    bad("bad_negative_cap.json", &["left", "power_cap", ">= 0"]);
+    bad("bad_zero_weight.json", &["left", "weight[1]", "> 0"]);
+    bad("bad_unknown_key.json", &["powercap", "power_cap"]);
+    bad("bad_syntax.json", &[":2:74"]);
+    bad("bad_underactuated.json", &["short", "2 columns", "n_k >= m"]);
+    bad("bad_ragged.json", &["left", "row 1"]);
+}
+
+#[test]
+fn missing_file_and_unknown_method_exit_2() {
+    let out = coload(&["distribute", "/nonexistent/problem.json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("/nonexistent/problem.json"));
+    let out = coload(&["distribute", &data("planar.json"), "--method", "magic"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("valid methods"));
+}

@@ -1,0 +1,72 @@
+//! Shared fixtures for the integration tests: seeded random problems and independent oracles.
+#![allow(dead_code)]
+
+use coload::distributor::{Arm, Problem};
+use nalgebra::{DMatrix, DVector};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A seeded RNG.
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// A random m x n matrix with entries in [-1, 1] plus `diag` on the leading diagonal, which
+/// keeps it well conditioned.
+pub fn random_jacobian(rng: &mut ChaCha8Rng, m: usize, n: usize, diag: f64) -> DMatrix<f64> {
+    let mut j = DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0));
+    for i in 0..m.min(n) {
+        j[(i, i)] += diag;
+    }
+    j
+}
+
+/// A random problem with N arms, task dimension m, n joints per arm, non-zero biases.
+pub fn random_problem(seed: u64, n_arms: usize, m: usize, n: usize) -> Problem {
+    let mut r = rng(seed);
+    let arms = (0..n_arms)
+        .map(|k| {
+            let j = random_jacobian(&mut r, m, n, 2.0);
+            let c = DVector::from_fn(n, |_, _| r.random_range(-3.0..3.0));
+            Arm::new(format!("a{k}"), j, c)
+        })
+        .collect();
+    let w = DVector::from_fn(m, |_, _| r.random_range(-10.0..10.0));
+    Problem::new(w, arms).unwrap()
+}
+
+/// `A_k = J_k W_k J_k^T`, computed directly.
+pub fn a_matrix(arm: &Arm) -> DMatrix<f64> {
+    let n = arm.joints();
+    let w = DMatrix::from_diagonal(&DVector::from_fn(n, |j, _| arm.weight_of(j)));
+    &arm.jacobian * w * arm.jacobian.transpose()
+}
+
+/// Independent oracle for the uncapped problem: solve the KKT system of
+/// `min sum_k (C_k + J_k^T F_k)^T W_k (C_k + J_k^T F_k)` s.t. `sum_k F_k = w` as one dense
+/// linear system in (F_1..F_N, nu) by LU, with no change of variables.
+pub fn kkt_oracle(p: &Problem) -> Vec<DVector<f64>> {
+    let m = p.m();
+    let n = p.n_arms();
+    let dim = n * m + m;
+    let mut k = DMatrix::zeros(dim, dim);
+    let mut rhs = DVector::zeros(dim);
+    for (i, arm) in p.arms().iter().enumerate() {
+        let nj = arm.joints();
+        let w = DMatrix::from_diagonal(&DVector::from_fn(nj, |j, _| arm.weight_of(j)));
+        let jw = &arm.jacobian * &w;
+        // d/dF_i: 2 J W J^T F_i + 2 J W C_i + nu = 0
+        k.view_mut((i * m, i * m), (m, m)).copy_from(&(&jw * arm.jacobian.transpose() * 2.0));
+        k.view_mut((i * m, n * m), (m, m)).copy_from(&DMatrix::identity(m, m));
+        k.view_mut((n * m, i * m), (m, m)).copy_from(&DMatrix::identity(m, m));
+        rhs.rows_mut(i * m, m).copy_from(&(&jw * &arm.bias * -2.0));
+    }
+    rhs.rows_mut(n * m, m).copy_from(p.object_wrench());
+    let x = k.lu().solve(&rhs).expect("KKT system singular");
+    (0..n).map(|i| x.rows(i * m, m).into_owned()).collect()
+}
+
+/// Relative difference `|a - b| / max(1, |b|)`.
+pub fn rel(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
+    (a - b).norm() / b.norm().max(1.0)
+}
