@@ -10,6 +10,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 
+use coload::distributor::ellipsoid::{self, EllipsoidError};
 use coload::distributor::{self, Method, Status, spec};
 
 #[derive(Parser)]
@@ -87,9 +88,19 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }))
         }
         Command::Ellipsoid { file, format } => {
-            let (problem, _) = spec::load(&file)?;
-            // ELLIPSOID-PENDING
-            let _ = (problem, format);
+            let (problem, settings) = spec::load(&file)?;
+            let report = match ellipsoid::ellipsoids_with_limit(&problem, settings.max_condition) {
+                Ok(r) => r,
+                Err(e @ (EllipsoidError::SingularArm { .. } | EllipsoidError::SingularTeam { .. })) => {
+                    eprintln!("coload: {}: {e}", file.display());
+                    return Ok(ExitCode::from(3));
+                }
+                Err(e) => return Err(anyhow::anyhow!("{}: {e}", file.display())),
+            };
+            match format {
+                Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
+                Format::Table => print!("{}", ellipsoid::render_table(&report)),
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Version => {

@@ -127,3 +127,28 @@ fn missing_file_and_unknown_method_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("valid methods"));
 }
+
+#[test]
+fn ellipsoid_json_and_table() {
+    let out = coload(&["ellipsoid", &data("planar.json")]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["m"], 3);
+    assert_eq!(v["arms"].as_array().unwrap().len(), 3);
+    // The erratum: W_m = det(M)^(-1/2), i.e. V_mm = D(m) W_m.
+    let wm = v["team"]["measure_wm"].as_f64().unwrap();
+    let vol = v["team"]["manipulability"]["volume"].as_f64().unwrap();
+    assert!((vol - 4.0 / 3.0 * std::f64::consts::PI * wm).abs() < 1e-12 * vol.max(1.0));
+    let out = coload(&["ellipsoid", &data("planar.json"), "--format", "table"]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.lines().any(|l| l.starts_with("team")), "{text}");
+}
+
+#[test]
+fn ellipsoid_of_a_singular_arm_exits_3_naming_it() {
+    let out = coload(&["ellipsoid", &data("singular.json")]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(stderr(&out).contains("stretched"));
+    assert!(stderr(&out).contains("singular.json"));
+}

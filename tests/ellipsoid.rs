@@ -812,4 +812,5 @@ fn table_lists_arms_and_team() {
     assert!(lines.iter().any(|l| l.starts_with("a1 ")));
     assert!(lines.iter().any(|l| l.starts_with("team ")));
     assert!(t.contains("W_s") && t.contains("W_m") && t.contains("cond"));
+    assert!(t.contains("at the caps") && t.contains("at total cap"));
 }

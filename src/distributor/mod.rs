@@ -12,6 +12,8 @@
 //! | `socp` | `conic.rs` | Clarabel SOCP: caps and torque limits together |
 //! | `balanced` | `balanced.rs` | smallest common cap scale `s*` and its distribution |
 //! | `equal` | `closed_form.rs` | `F_k = w_obj / N` |
+//!
+//! Ellipsoids (1)-(20) and (28): `ellipsoid.rs`. Internal wrenches: `internal.rs`.
 
 pub mod balanced;
 pub mod closed_form;
@@ -32,6 +34,7 @@ use std::time::Instant;
 
 use nalgebra::{DefaultAllocator, DimName, U1, U2, U3, U4, U5, U6, allocator::Allocator};
 
+pub use ellipsoid::{Ellipsoid, EllipsoidError, EllipsoidReport, ellipsoids, ellipsoids_with_limit};
 pub use error::InputError;
 pub use problem::{Arm, Problem};
 pub use reduced::Reduced;

@@ -11,6 +11,8 @@
 //! minimise `sum_k tau_k^T W_k tau_k`, `tau_k = C_k + J_k^T F_k` (21), subject to
 //! `sum_k F_k = w_obj` (22), and optionally `tau_k^T W_k tau_k <= P_k,max` (39) and the boxes.
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector};
 
 use super::error::{InputError, check_finite};
@@ -174,6 +176,7 @@ pub fn grasp_point_len(m: usize) -> usize {
 pub struct Problem {
     object_wrench: DVector<f64>,
     arms: Vec<Arm>,
+    names: Arc<[String]>,
 }
 
 impl Problem {
@@ -198,7 +201,8 @@ impl Problem {
                 return Err(InputError::DuplicateName { name: arm.name.clone() });
             }
         }
-        Ok(Problem { object_wrench, arms })
+        let names = arms.iter().map(|a| a.name.clone()).collect();
+        Ok(Problem { object_wrench, arms, names })
     }
 
     /// Task dimension m (6 spatial, 3 planar).
@@ -219,6 +223,11 @@ impl Problem {
     /// The arms, in input order.
     pub fn arms(&self) -> &[Arm] {
         &self.arms
+    }
+
+    /// The arm names, in input order (shared, cheap to clone).
+    pub fn names(&self) -> &Arc<[String]> {
+        &self.names
     }
 
     /// True when any arm has a power cap.

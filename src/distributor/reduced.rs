@@ -86,15 +86,16 @@ where
             let mut a = OMatrix::<f64, D, D>::zeros();
             let mut b = OVector::<f64, D>::zeros();
             let mut ctwc = 0.0;
-            for l in 0..n {
+            let js = j.as_slice(); // column-major: column l is js[l m .. (l + 1) m]
+            for (l, col) in js.chunks_exact(m).enumerate().take(n) {
                 let w = arm.weight_of(l);
                 let c = arm.bias[l];
                 ctwc += w * c * c;
                 for r in 0..m {
-                    let jr = j[(r, l)] * w;
+                    let jr = col[r] * w;
                     b[r] += jr * c;
                     for s in 0..=r {
-                        a[(r, s)] += jr * j[(s, l)];
+                        a[(r, s)] += jr * col[s];
                     }
                 }
             }

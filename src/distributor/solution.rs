@@ -2,6 +2,9 @@
 //! [`Distribution`] (wrenches, torques, powers, multipliers, active set, internal wrench) that
 //! the common code builds from it.
 
+use std::borrow::Cow;
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector, DefaultAllocator, DimName, OVector, allocator::Allocator};
 use serde::{Serialize, Serializer};
 
@@ -78,7 +81,7 @@ pub struct Distribution {
     /// How the solve ended.
     pub status: Status,
     /// Arm names, in input order.
-    pub arms: Vec<String>,
+    pub arms: Arc<[String]>,
     /// `F_k`: wrench arm k applies to the object, `[force (N); moment (N m)]` at `O`, world
     /// frame; one m-vector per arm (empty when singular).
     #[serde(serialize_with = "columns")]
@@ -118,7 +121,7 @@ pub struct Distribution {
     /// Wall time of the solve, including the reduction (23)-(27), in nanoseconds.
     pub solve_time_ns: u64,
     /// Remarks: constraints the method ignores, accepted subset, ...
-    pub notes: Vec<String>,
+    pub notes: Vec<Cow<'static, str>>,
 }
 
 /// Lagrange multipliers of the returned distribution.
@@ -198,7 +201,7 @@ where
         let mut fk = sol.f[k].clone();
         fk -= &reduced.offset[k];
         let mut tau = arm.bias.clone();
-        tau.gemv_tr(1.0, &arm.jacobian, &DVector::from_column_slice(fk.as_slice()), 1.0);
+        tau.gemv_tr(1.0, &arm.jacobian, &fk, 1.0);
         wrenches.column_mut(k).copy_from_slice(fk.as_slice());
         let p = arm.power(tau.as_slice());
         if let Some(cap) = arm.power_cap {
@@ -242,14 +245,14 @@ where
     };
     let internal = super::internal::internal_wrenches(problem, &wrenches, internal_length);
     let internal_wrench_norm = internal.column_iter().map(|c| c.norm()).collect();
-    let mut notes = sol.notes;
+    let mut notes: Vec<Cow<'static, str>> = sol.notes.into_iter().map(Cow::Owned).collect();
     if problem.has_caps() && !method.enforces_caps() {
-        notes.push(format!("method `{method}` ignores power caps"));
+        notes.push(Cow::Borrowed("this method ignores power caps"));
     }
     if problem.has_torque_limits() && !method.enforces_torque_limits() {
-        notes.push(format!("method `{method}` ignores torque limits (use `socp` to enforce them)"));
+        notes.push(Cow::Borrowed("this method ignores torque limits (use `socp` to enforce them)"));
     }
-    let names: Vec<String> = arms.iter().map(|a| a.name.clone()).collect();
+    let names = problem.names();
     Distribution {
         method,
         status: sol.status,
@@ -266,7 +269,7 @@ where
                 .torque_multipliers
                 .map(|t| t.iter().map(|v| v.iter().copied().collect()).collect()),
         },
-        active_set_names: active.iter().map(|a| active_name(&names, a)).collect(),
+        active_set_names: active.iter().map(|a| active_name(names, a)).collect(),
         active_set: active,
         cap_scale_needed: sol.cap_scale_needed,
         internal_wrench: internal,
@@ -303,7 +306,7 @@ pub(crate) fn no_answer(
     Distribution {
         method,
         status,
-        arms: problem.arms().iter().map(|a| a.name.clone()).collect(),
+        arms: problem.names().clone(),
         wrenches: DMatrix::zeros(problem.m(), 0),
         torques: Vec::new(),
         powers: Vec::new(),
@@ -319,6 +322,6 @@ pub(crate) fn no_answer(
         singular_arm: None,
         iterations,
         solve_time_ns: 0,
-        notes,
+        notes: notes.into_iter().map(Cow::Owned).collect(),
     }
 }
