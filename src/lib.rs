@@ -9,6 +9,7 @@
 
 pub mod distributor;
 pub mod report;
+pub mod robot;
 
 #[cfg(feature = "sim")]
 pub mod sim;

@@ -117,14 +117,28 @@ where
     if sol.status == Status::Singular {
         return solution::singular(problem, method, 0, f64::INFINITY);
     }
-    if sol.f.len() != problem.n_arms() && !(sol.status == Status::Infeasible && sol.f.is_empty()) {
-        return solution::no_answer(problem, method, sol.status, sol.iterations, sol.notes);
+    let fill_from_balanced = sol.status == Status::Infeasible
+        && sol.f.is_empty()
+        && problem.has_caps()
+        && method.enforces_caps();
+    if sol.f.len() != problem.n_arms() && !fill_from_balanced {
+        let mut d = solution::no_answer(problem, method, sol.status, sol.iterations, sol.notes);
+        d.cap_scale_needed = sol.cap_scale_needed.filter(|s| s.is_finite());
+        return d;
     }
     // Infeasible policy (shared by every capped method): report s* and return the balanced
     // distribution, the one that overloads the caps least.
     if problem.has_caps() && method.enforces_caps() {
         if sol.status == Status::Infeasible && sol.f.is_empty() {
             let b = balanced::balanced(&reduced, settings);
+            if b.f.len() != problem.n_arms() {
+                let mut notes = sol.notes;
+                notes.extend(b.notes);
+                let mut d =
+                    solution::no_answer(problem, method, Status::Infeasible, sol.iterations, notes);
+                d.cap_scale_needed = sol.cap_scale_needed.or(b.cap_scale_needed);
+                return d;
+            }
             sol.f = b.f;
             sol.cap_scale_needed = sol.cap_scale_needed.or(b.cap_scale_needed);
             sol.notes.push("caps infeasible: wrenches are the balanced distribution".into());

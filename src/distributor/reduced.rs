@@ -114,7 +114,9 @@ where
                 return Err(SingularArm { arm: k, condition });
             }
             let o = spd::solve(&chol, &b);
-            let residual = (ctwc - b.dot(&o)).max(0.0);
+            // r_k is exactly 0 for n_k = m (J_k^T is onto); elsewhere drop rounding noise.
+            let residual = if n == m { 0.0 } else { ctwc - b.dot(&o) };
+            let residual = if residual <= 1e-12 * ctwc { 0.0 } else { residual };
             out.alpha += &o;
             out.cap.push(arm.power_cap.map(|p| p - residual));
             out.a_chol.push(chol);

@@ -252,6 +252,9 @@ where
     if problem.has_torque_limits() && !method.enforces_torque_limits() {
         notes.push(Cow::Borrowed("this method ignores torque limits (use `socp` to enforce them)"));
     }
+    if sol.cap_scale_needed.is_some_and(|s| !s.is_finite()) {
+        notes.push(Cow::Borrowed("no common cap scale makes the caps feasible (s* is infinite)"));
+    }
     let names = problem.names();
     Distribution {
         method,
@@ -271,7 +274,8 @@ where
         },
         active_set_names: active.iter().map(|a| active_name(names, a)).collect(),
         active_set: active,
-        cap_scale_needed: sol.cap_scale_needed,
+        // s* = infinity (no scale helps) is reported as absent, with a note (JSON has no inf).
+        cap_scale_needed: sol.cap_scale_needed.filter(|s| s.is_finite()),
         internal_wrench: internal,
         internal_wrench_norm,
         torque_utilisation,
