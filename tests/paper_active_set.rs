@@ -4,8 +4,13 @@
 //! separate dual coordinate-ascent oracle (closed form `f_i(lambda)` of THEORY.md, bisection
 //! per multiplier) with a weak-duality sandwich for small problems.
 
+// Index loops over arms read like the formulas they check.
+#![allow(clippy::needless_range_loop)]
+
 use approx::assert_relative_eq;
-use coload::distributor::{Arm, Distribution, Method, Problem, Settings, Status, distribute};
+use coload::distributor::{
+    Arm, Distribution, Method, Problem, Reduced, Settings, Status, distribute, paper_active_set,
+};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
@@ -21,6 +26,54 @@ fn solve(p: &Problem, method: Method) -> Distribution {
 
 fn paper(p: &Problem) -> Distribution {
     solve(p, Method::Paper)
+}
+
+/// The `paper` solver called directly on the reduced problem (public module API), bypassing
+/// the dispatcher's infeasible policy: (status, number of returned forces, notes).
+fn paper_raw(p: &Problem) -> (Status, usize, Vec<String>) {
+    fn go<D: nalgebra::DimName>(p: &Problem) -> (Status, usize, Vec<String>)
+    where
+        nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<D, D> + nalgebra::allocator::Allocator<D>,
+    {
+        let r = Reduced::<D>::new(p, 1e6).expect("well-conditioned test arms");
+        let s = paper_active_set::paper(&r, &Settings::default());
+        (s.status, s.f.len(), s.notes)
+    }
+    use nalgebra::{U1, U2, U3, U4, U5, U6};
+    match p.m() {
+        1 => go::<U1>(p),
+        2 => go::<U2>(p),
+        3 => go::<U3>(p),
+        4 => go::<U4>(p),
+        5 => go::<U5>(p),
+        _ => go::<U6>(p),
+    }
+}
+
+/// True once `balanced` (which the dispatcher uses to fill in an infeasible answer) is
+/// implemented; while it is a stub, an infeasible `paper` result cannot go through
+/// `distribute` (the dispatcher indexes the empty force list), so those checks are skipped.
+fn balanced_available() -> bool {
+    let a = arm("a0", DMatrix::identity(1, 1), DVector::zeros(1), Some(10.0));
+    let p = Problem::new(DVector::from_element(1, 1.0), vec![a]).unwrap();
+    solve(&p, Method::Balanced).wrenches.ncols() == 1
+}
+
+/// Assert that `paper` reports `infeasible` (directly, and through `distribute` when the
+/// dispatcher can complete the answer); returns the notes.
+fn assert_infeasible(p: &Problem) -> Vec<String> {
+    let (status, nf, notes) = paper_raw(p);
+    assert_eq!(status, Status::Infeasible, "{notes:?}");
+    assert_eq!(nf, 0, "an infeasible answer carries no forces");
+    if balanced_available() {
+        let d = paper(p);
+        assert_eq!(d.status, Status::Infeasible, "{:?}", d.notes);
+        assert!(d.powers.iter().chain(&d.multipliers.power_caps).all(|x| x.is_finite()));
+        assert!(d.cap_scale_needed.is_none_or(|s| s > 1.0));
+    } else {
+        eprintln!("note: `balanced` is a stub; skipped the dispatcher part of the infeasible check");
+    }
+    notes
 }
 
 /// A well-conditioned random Jacobian, m x n (n >= m).
@@ -87,12 +140,16 @@ fn check_kkt(p: &Problem, d: &Distribution, tol: f64) -> f64 {
             Some(cap) => {
                 let sc = cap.max(1e-12);
                 assert!(pk <= cap + tol * sc, "arm {k}: P = {pk} > cap {cap}");
-                assert!(lam * (pk - cap).abs() <= tol * sc * (1.0 + lam), "slackness arm {k}: lambda {lam}, P {pk}, cap {cap}");
+                assert!(
+                    lam * (pk - cap).abs() <= tol * sc * (1.0 + lam),
+                    "slackness arm {k}: lambda {lam}, P {pk}, cap {cap}"
+                );
             }
         }
         // f_k = F_k + A_k^-1 J_k W_k C_k, so A_k f_k = A_k F_k + J_k W_k C_k = J_k W_k tau_k.
         let a = a_matrix(arm);
-        let wc = DVector::from_fn(arm.joints(), |j, _| arm.weight.as_ref().map_or(1.0, |w| w[j]) * arm.bias[j]);
+        let wc =
+            DVector::from_fn(arm.joints(), |j, _| arm.weight.as_ref().map_or(1.0, |w| w[j]) * arm.bias[j]);
         let af = &a * &f + &arm.jacobian * wc;
         stat.push(af * (2.0 * (1.0 + lam)));
     }
@@ -168,41 +225,67 @@ impl Oracle {
         (0..l.len()).map(|k| (1.0 + lam[k]) * l[k] - lam[k] * self.cap[k].unwrap_or(0.0)).sum()
     }
 
+    /// Weak-duality infeasibility certificate for problems with every arm capped: a
+    /// `lambda >= 0` with `d(lambda) > sum_k cap_k >= P(f)` for every feasible `f`. Runs the
+    /// coordinate ascent (which diverges upwards on an infeasible problem) until it finds one.
+    fn certifies_infeasible(&self) -> bool {
+        if self.cap.iter().any(|c| c.is_none_or(|c| c <= 0.0)) {
+            return false;
+        }
+        let bound: f64 = self.cap.iter().map(|c| c.unwrap_or(0.0)).sum::<f64>() * (1.0 + 1e-9);
+        let mut lam = vec![0.0; self.a.len()];
+        for _ in 0..2000 {
+            self.ascent_sweep(&mut lam);
+            if self.dual_value(&lam) > bound {
+                return true;
+            }
+        }
+        false
+    }
+
     /// Cyclic coordinate ascent on the concave dual, each coordinate by bisection on
     /// `P_i(lambda_i) = cap_i` (P_i decreases in lambda_i), clamped at 0.
     fn coordinate_ascent(&self) -> Vec<f64> {
-        let n = self.a.len();
-        let mut lam = vec![0.0; n];
+        let mut lam = vec![0.0; self.a.len()];
         for _ in 0..20000 {
-            let mut change: f64 = 0.0;
-            for i in 0..n {
-                let Some(cap) = self.cap[i] else { continue };
-                let load_at = |x: f64, lam: &mut Vec<f64>| {
-                    lam[i] = x;
-                    self.loads(lam)[i]
-                };
-                let old = lam[i];
-                let new = if load_at(0.0, &mut lam) <= cap {
-                    0.0
-                } else {
-                    let (mut lo, mut hi) = (0.0, 1.0);
-                    while load_at(hi, &mut lam) > cap {
-                        hi *= 2.0;
-                    }
-                    for _ in 0..200 {
-                        let mid = 0.5 * (lo + hi);
-                        if load_at(mid, &mut lam) > cap { lo = mid } else { hi = mid }
-                    }
-                    0.5 * (lo + hi)
-                };
-                lam[i] = new;
-                change = change.max((new - old).abs());
-            }
-            if change < 1e-13 {
+            if self.ascent_sweep(&mut lam) < 1e-13 {
                 break;
             }
         }
         lam
+    }
+
+    /// One sweep of coordinate ascent; returns the largest change.
+    fn ascent_sweep(&self, lam: &mut Vec<f64>) -> f64 {
+        let n = self.a.len();
+        let mut change: f64 = 0.0;
+        for i in 0..n {
+            let Some(cap) = self.cap[i] else { continue };
+            let load_at = |x: f64, lam: &mut Vec<f64>| {
+                lam[i] = x;
+                self.loads(lam)[i]
+            };
+            let old = lam[i];
+            let new = if load_at(0.0, lam) <= cap {
+                0.0
+            } else {
+                let (mut lo, mut hi) = (0.0, 1.0);
+                for _ in 0..100 {
+                    if load_at(hi, lam) <= cap {
+                        break;
+                    }
+                    hi *= 2.0;
+                }
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if load_at(mid, lam) > cap { lo = mid } else { hi = mid }
+                }
+                0.5 * (lo + hi)
+            };
+            lam[i] = new;
+            change = change.max((new - old).abs());
+        }
+        change
     }
 }
 
@@ -335,7 +418,11 @@ fn identical_arms_one_binding_cap() {
         assert_relative_eq!(d.powers[0], cap0, max_relative = 1e-9);
         assert_eq!(d.active_set_names, vec!["arm0:power".to_string()]);
         // subsets tried: {} then {0}
-        assert!(d.notes.iter().any(|s| s.contains("accepted subset {#0}") && s.contains("after 2 subsets")), "{:?}", d.notes);
+        assert!(
+            d.notes.iter().any(|s| s.contains("accepted subset {#0}") && s.contains("after 2 subsets")),
+            "{:?}",
+            d.notes
+        );
     }
 }
 
@@ -353,7 +440,8 @@ fn diagonal_arms_one_binding_cap() {
         .collect();
     let load0 = |lam: f64| -> (f64, Vec<DVector<f64>>) {
         let lams = [lam, 0.0, 0.0];
-        let z = DVector::from_fn(3, |j, _| w[j] / (0..3).map(|k| 1.0 / (a[k][j] * (1.0 + lams[k]))).sum::<f64>());
+        let z =
+            DVector::from_fn(3, |j, _| w[j] / (0..3).map(|k| 1.0 / (a[k][j] * (1.0 + lams[k]))).sum::<f64>());
         let f: Vec<DVector<f64>> =
             (0..3).map(|k| DVector::from_fn(3, |j, _| z[j] / (a[k][j] * (1.0 + lams[k])))).collect();
         let p0 = (0..3).map(|j| a[0][j] * f[0][j] * f[0][j]).sum();
@@ -407,7 +495,11 @@ fn identical_arms_two_binding_caps() {
         assert_relative_eq!(d.multipliers.power_caps[k], rest / s[k] - 1.0, max_relative = 1e-8);
     }
     // {}, {0}, {1}, {0,1}
-    assert!(d.notes.iter().any(|s| s.contains("accepted subset {#0, #1}") && s.contains("after 4 subsets")), "{:?}", d.notes);
+    assert!(
+        d.notes.iter().any(|s| s.contains("accepted subset {#0, #1}") && s.contains("after 4 subsets")),
+        "{:?}",
+        d.notes
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -422,10 +514,8 @@ fn infeasible_identical_arms() {
         .map(|k| arm(&format!("a{k}"), DMatrix::identity(3, 3), DVector::zeros(3), Some(1.0)))
         .collect();
     let p = Problem::new(DVector::from_vec(vec![0.0, 9.81, 0.0]), arms).unwrap();
-    let d = paper(&p);
-    assert_eq!(d.status, Status::Infeasible, "{:?}", d.notes);
-    assert!(d.notes.iter().any(|s| s.contains("no subset passed") && s.contains("8 subsets")), "{:?}", d.notes);
-    assert!(d.powers.iter().chain(&d.multipliers.power_caps).all(|x| x.is_finite()));
+    let notes = assert_infeasible(&p);
+    assert!(notes.iter().any(|s| s.contains("no subset passed") && s.contains("8 subsets")), "{notes:?}");
 }
 
 /// A redundant arm whose bias has a part no grasp wrench can cancel (`r_k = 25 > cap = 10`):
@@ -436,9 +526,8 @@ fn negative_effective_cap_is_infeasible() {
     let a0 = arm("a0", j0, DVector::from_vec(vec![0.0, 5.0]), Some(10.0));
     let a1 = arm("a1", DMatrix::from_element(1, 1, 1.0), DVector::zeros(1), None);
     let p = Problem::new(DVector::from_element(1, 1.0), vec![a0, a1]).unwrap();
-    let d = paper(&p);
-    assert_eq!(d.status, Status::Infeasible, "{:?}", d.notes);
-    assert!(d.notes.iter().any(|s| s.contains("negative effective cap")), "{:?}", d.notes);
+    let notes = assert_infeasible(&p);
+    assert!(notes.iter().any(|s| s.contains("negative effective cap")), "{notes:?}");
 }
 
 #[test]
@@ -456,13 +545,13 @@ fn single_arm() {
     check_kkt(&p, &d, 1e-9);
     // binding cap: impossible with one arm
     let p = Problem::new(w.clone(), vec![arm("a0", j, c, Some(0.5 * p_need))]).unwrap();
-    let d = paper(&p);
-    assert_eq!(d.status, Status::Infeasible, "{:?}", d.notes);
+    assert_infeasible(&p);
 }
 
 /// A zero cap (arm must carry no load, `tau_0 = 0`): no KKT point exists (Slater fails), the
-/// algorithm drives `lambda_0` up until `P_0` is below the tolerance. The result must match
-/// the unconstrained optimum of the other arms with arm 0 removed.
+/// algorithm drives `lambda_0` up until `P_0 <= tol * P_ref`. The result must match the
+/// unconstrained optimum of the other arms with arm 0 removed, to about `sqrt(tol)` (the
+/// leftover force share of arm 0 is `O(sqrt(tol))` and saves power to first order).
 #[test]
 fn zero_cap_arm_carries_nothing() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -475,7 +564,8 @@ fn zero_cap_arm_carries_nothing() {
     let rest = Problem::new(w, arms[1..].to_vec()).unwrap();
     let r = solve(&rest, Method::Unconstrained);
     assert!(d.powers[0] <= 1e-8 * r.total_power, "P_0 = {}", d.powers[0]);
-    assert_relative_eq!(d.total_power, r.total_power, max_relative = 1e-6);
+    assert_relative_eq!(d.total_power, r.total_power, max_relative = 1e-4);
+    assert!(d.total_power <= r.total_power);
     assert!(d.multipliers.power_caps[0] > 1e3);
 }
 
@@ -524,6 +614,42 @@ fn kkt_random_binding_caps() {
     assert!(binding >= 20, "too few binding caps ({binding}) to exercise the search");
 }
 
+/// Badly conditioned arms (cond(J_k) about 1e3, so cond(A_k) about 1e6) and extreme units
+/// (object wrench 1e5, Jacobians 1e-2): KKT still holds to a relative 1e-6, and scaling
+/// the whole problem does not change the multipliers.
+#[test]
+fn ill_conditioned_and_scaled() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for n in [3usize, 5] {
+        let m = 6;
+        let (w, mut arms) = random_arms(&mut rng, n, m, 0);
+        for (k, a) in arms.iter_mut().enumerate() {
+            let d = DMatrix::from_diagonal(&DVector::from_fn(m, |i, _| if i == k % m { 1e-3 } else { 1.0 }));
+            a.jacobian = &a.jacobian * d;
+        }
+        let base = Problem::new(w.clone(), arms.clone()).unwrap();
+        let caps = feasible_binding_caps(&mut rng, &base);
+        let p = with_caps(&w, &arms, &caps);
+        let d = paper(&p);
+        check_kkt(&p, &d, 1e-6);
+        // scaled copy: F -> 1e5 F, J -> 1e-2 J, C -> 1e3 C: tau -> 1e3 tau, P -> 1e6 P
+        let (sw, sj, sc) = (1e5, 1e-2, 1e3);
+        let arms_s: Vec<Arm> = arms
+            .iter()
+            .zip(&caps)
+            .map(|(a, c)| arm(&a.name, &a.jacobian * sj, &a.bias * sc, c.map(|c| c * sc * sc)))
+            .collect();
+        let ps = Problem::new(&w * sw, arms_s).unwrap();
+        let ds = paper(&ps);
+        check_kkt(&ps, &ds, 1e-6);
+        for k in 0..n {
+            let (a, b) = (d.multipliers.power_caps[k], ds.multipliers.power_caps[k]);
+            assert!((a - b).abs() <= 1e-6 * (1.0 + a), "lambda_{k}: {a} vs {b}");
+        }
+        assert!((&ds.wrenches / sw - &d.wrenches).norm() <= 1e-8 * d.wrenches.norm());
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Brute-force oracle: dual coordinate ascent + weak-duality sandwich, N = 2..3, m = 1..3
 // ---------------------------------------------------------------------------------------------
@@ -545,16 +671,24 @@ fn agrees_with_dual_coordinate_ascent_oracle() {
                 let lam = o.coordinate_ascent();
                 // weak duality: d(lambda) <= P* for every lambda >= 0
                 let lower = o.dual_value(&lam);
-                assert!(d.total_power >= lower * (1.0 - 1e-9), "paper {} < dual bound {lower}", d.total_power);
+                assert!(
+                    d.total_power >= lower * (1.0 - 1e-9),
+                    "paper {} < dual bound {lower}",
+                    d.total_power
+                );
                 // the oracle's primal point (possibly infeasible by its bisection error)
                 let upper: f64 = o.loads(&lam).iter().sum();
                 assert_relative_eq!(d.total_power, upper, max_relative = 1e-7);
                 for (k, f) in o.forces(&lam).iter().enumerate() {
-                    let fk = d.wrench(k) + p.arms()[k].jacobian.clone().try_inverse().unwrap().transpose() * &p.arms()[k].bias;
+                    let fk = d.wrench(k)
+                        + p.arms()[k].jacobian.clone().try_inverse().unwrap().transpose() * &p.arms()[k].bias;
                     assert!((fk - f).norm() <= 1e-5 * o.alpha.norm().max(1.0), "N={n} m={m} arm {k}");
                 }
                 for k in 0..n {
-                    assert!((d.multipliers.power_caps[k] - lam[k]).abs() <= 1e-5 * (1.0 + lam[k]), "lambda_{k}");
+                    assert!(
+                        (d.multipliers.power_caps[k] - lam[k]).abs() <= 1e-5 * (1.0 + lam[k]),
+                        "lambda_{k}"
+                    );
                 }
                 binding += d.active_set.len();
             }
@@ -563,24 +697,73 @@ fn agrees_with_dual_coordinate_ascent_oracle() {
     assert!(binding >= 10, "too few binding caps ({binding})");
 }
 
-/// Agreement with the `dual` method (written concurrently; checked only when it returns an
-/// optimum, so this test is inert while `dual` is a stub).
+/// Agreement with the `dual` method (Newton on the concave dual, written independently) and
+/// the `socp` method (Clarabel interior point). Skipped for a method that does not return an
+/// optimum on the first problem (a stub).
 #[test]
-fn agrees_with_dual_method_when_available() {
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    for n in 2..=6 {
-        let (w, arms) = random_arms(&mut rng, n, 6, 0);
-        let base = Problem::new(w.clone(), arms.clone()).unwrap();
-        let caps = feasible_binding_caps(&mut rng, &base);
-        let p = with_caps(&w, &arms, &caps);
-        let d = paper(&p);
-        let q = solve(&p, Method::Dual);
-        if q.status != Status::Optimal {
-            return;
+fn agrees_with_dual_and_socp_methods() {
+    for (method, rel_power, rel_wrench) in [(Method::Dual, 1e-9, 1e-6), (Method::Socp, 1e-6, 1e-3)] {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for (case, n) in (2..=6).chain(2..=6).enumerate() {
+            let m = if case < 5 { 6 } else { 3 };
+            let (w, arms) = random_arms(&mut rng, n, m, 0);
+            let base = Problem::new(w.clone(), arms.clone()).unwrap();
+            let caps = feasible_binding_caps(&mut rng, &base);
+            let p = with_caps(&w, &arms, &caps);
+            let d = paper(&p);
+            let q = solve(&p, method);
+            if case == 0 && q.status != Status::Optimal {
+                eprintln!("note: `{method}` did not return an optimum ({:?}); comparison skipped", q.notes);
+                break;
+            }
+            assert_eq!(q.status, Status::Optimal, "{method}: {:?}", q.notes);
+            assert_relative_eq!(d.total_power, q.total_power, max_relative = rel_power);
+            assert!(
+                (&d.wrenches - &q.wrenches).norm() <= rel_wrench * d.wrenches.norm(),
+                "{method} N={n} m={m}"
+            );
+            assert_eq!(d.active_set, q.active_set, "{method} N={n} m={m}");
+            if method == Method::Dual {
+                for k in 0..n {
+                    let (a, b) = (d.multipliers.power_caps[k], q.multipliers.power_caps[k]);
+                    assert!((a - b).abs() <= 1e-6 * (1.0 + a), "lambda_{k}: paper {a}, dual {b}");
+                }
+            }
         }
-        assert_relative_eq!(d.total_power, q.total_power, max_relative = 1e-8);
-        assert!((&d.wrenches - &q.wrenches).norm() <= 1e-6 * d.wrenches.norm());
     }
+}
+
+/// N = 12 (the default `paper_max_arms`) with two binding caps on the last arms, so that
+/// every 1-subset and most 2-subsets are visited; N = 13 is refused by the dispatcher.
+#[test]
+fn twelve_arms_and_the_limit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let (w, mut arms) = random_arms(&mut rng, 12, 6, 0);
+    let base = Problem::new(w.clone(), arms.clone()).unwrap();
+    let unc = unconstrained_powers(&base);
+    for (k, a) in arms.iter_mut().enumerate() {
+        a.power_cap = Some(
+            unc[k]
+                * if k == 10 {
+                    0.8
+                } else if k == 11 {
+                    0.9
+                } else {
+                    5.0
+                },
+        );
+    }
+    let p = Problem::new(w.clone(), arms.clone()).unwrap();
+    let d = paper(&p);
+    check_kkt(&p, &d, 1e-7);
+    assert_eq!(d.active_set_names, vec!["a10:power".to_string(), "a11:power".to_string()]);
+    // {}, 12 singletons, then the pairs in lexicographic order up to {10, 11}, the last one
+    let subsets = 1 + 12 + 66;
+    assert!(d.notes.iter().any(|s| s.contains(&format!("after {subsets} subsets"))), "{:?}", d.notes);
+    let mut more = arms.clone();
+    more.push(arm("a12", DMatrix::identity(6, 6), DVector::zeros(6), None));
+    let p13 = Problem::new(w, more).unwrap();
+    assert!(distribute(&p13, Method::Paper, &Settings::default()).is_err());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -617,6 +800,18 @@ proptest! {
             if r < 0.2 { None } else if r < 0.3 { Some(0.0) } else { Some(u * rng.random_range(0.0..2.0)) }
         }).collect();
         let p = with_caps(&w, &arms, &caps);
+        let (status, _, notes) = paper_raw(&p);
+        prop_assert!(matches!(status, Status::Optimal | Status::Infeasible), "{status}: {notes:?}");
+        if status == Status::Infeasible {
+            // independent check: with an uncapped arm (and caps >= 0, r_k = 0) the problem is
+            // feasible; otherwise weak duality must certify infeasibility
+            let any_zero = caps.contains(&Some(0.0));
+            prop_assert!(caps.iter().all(|c| c.is_some()), "infeasible with an uncapped arm: {notes:?}");
+            prop_assert!(any_zero || Oracle::new(&p).certifies_infeasible(), "no certificate: {notes:?}");
+        }
+        if status == Status::Infeasible && !balanced_available() {
+            return Ok(());
+        }
         let d = paper(&p);
         prop_assert!(d.powers.iter().chain(&d.multipliers.power_caps).all(|x| x.is_finite()));
         prop_assert!(d.wrenches.iter().all(|x| x.is_finite()));

@@ -56,11 +56,15 @@
 //! step until `||g / scale||_2` decreases by the Armijo factor `1 - 1e-4 t` and `H(lambda)`
 //! stays positive definite (outside that domain `y0` is a saddle, not a minimiser, and the
 //! candidate would fail step 4 anyway). Iterations stop when `max_i |g_i| / scale_i <= tol`
-//! ([`Settings::tolerance`]); when the line search can make no progress the solve is accepted
-//! if the residual is below `sqrt(tol)` (floating-point floor, noted in the output) and
-//! otherwise declared rootless, as it is after [`Settings::max_iterations`] steps or once a
-//! multiplier exceeds `1e12` in magnitude. `scale_i` is `P_i,max` for a positive cap, and the
-//! unconstrained total load `f^T Q f` at `lambda = 0` for a zero cap.
+//! ([`Settings::tolerance`]). When the residual is below `sqrt(tol)` but stops improving (the
+//! line search fails, the residual does not halve within 10 steps, or
+//! [`Settings::max_iterations`] steps are used up) the root is accepted at that
+//! floating-point floor, and the note of an accepted subset says so; this happens with zero
+//! caps, whose multipliers grow to ~1e9 and make `H(lambda)` badly conditioned. Otherwise the
+//! subset is declared rootless: line search stalled, iteration limit, or a multiplier beyond
+//! `1e12` in magnitude. `scale_i` is `P_i,max` for a positive cap, and the
+//! unconstrained total load `f^T Q f` at `lambda = 0` for a zero or negative cap (1 if that
+//! is 0 too).
 //!
 //! Starting points, tried in order until one converges: `lambda_S = 0`, then the "scaling"
 //! guess `lambda_i = sqrt(P_i(0) / P_i,max) - 1` (exact if arm i's share of the common
@@ -68,9 +72,10 @@
 //!
 //! # Several roots (the paper leaves this open)
 //! On the convex set where `H(lambda)` is positive definite, `g` restricted to `lambda_S` is
-//! the gradient of the concave `d`, which is strictly concave for `|S| < N` when
-//! `alpha != 0` (the columns `u_j = h_j (x) A_j f_j` are independent because any N-1 rows
-//! `h_j` of `H_N` are). So each subset has **at most one** root in that domain, and the
+//! the gradient of the concave `d`, which is strictly concave for `|S| < N` whenever every
+//! `f_j`, `j in S`, is nonzero (true for `alpha != 0` and `1 + lambda_j != 0`): the columns
+//! `u_j = h_j (x) A_j f_j` of `U` are then independent because any N-1 rows `h_j` of `H_N`
+//! are. So each subset has **at most one** root in that domain, and the
 //! iterates never leave it: several starting points can only find the same root, and roots
 //! with `H` indefinite (which step 4 rejects anyway) are never produced. The first converged
 //! root is therefore taken; roots with some `lambda_i < 0` are rejected by step 4.
@@ -80,16 +85,23 @@
 //! and `J` is singular in that direction. The Newton step is then the minimum-norm
 //! (pseudo-inverse) step, and a converged root is moved along its ray to the representative
 //! with `min_k lambda_k = 0` (the smallest multipliers; it satisfies `lambda >= 0` iff any
-//! representative does). Such a root is also a root of the subset without that arm, so this
-//! level is reached only when the feasible set is a single point (`s* = 1`), where the N
-//! equations in effectively N-1 unknowns happen to be consistent.
+//! representative does). That representative also solves the subset without the arm whose
+//! `lambda` is 0, which was tried before, so this level can only supply the answer if that
+//! solve failed numerically, or when all N caps bind at the optimum: then the objective
+//! equals `sum_k P_k,max`, its largest value on the feasible set, so the feasible set is a
+//! single point (`s* = 1`) and the N equations in effectively N-1 unknowns are consistent.
+//! Otherwise they have no root and the least-squares iteration stalls.
 //!
 //! # Shortcuts and edge cases
-//! - A negative effective cap (`r_i > P_i,max`) makes `g_i > 0` for every `f`, so every
-//!   subset fails step 4: the search is skipped and the status is `infeasible` (0 subsets).
+//! - A negative effective cap (`r_i > P_i,max`, beyond `-tol * scale_i`) makes `g_i > 0`
+//!   for every `f`, so every subset fails step 4: the search is skipped and the status is
+//!   `infeasible` (0 subsets). A cap negative only by rounding (`P_i,max = 0` minus a residual
+//!   `r_i` of order 1e-16) is treated like a zero cap.
 //! - A zero cap with `alpha != 0` has no KKT point (Slater fails: `f_i = 0` forces `nu = 0`);
-//!   Newton drives `lambda_i` up geometrically until `P_i <= tol * scale_i`, so the result
-//!   is optimal to the tolerance with a large `lambda_i` (about `tol^-1/2`).
+//!   Newton drives `lambda_i` up geometrically (about x1.5 per step) until `P_i <= tol *
+//!   scale_i` and the other equations of the subset have converged, so the result is optimal
+//!   to the tolerance (total power within about `sqrt(tol)` relative) and the reported
+//!   `lambda_i` is large (1e5 to 1e10), not a true multiplier.
 //! - `N = 1`: `B` has no columns, `f = f_0 = alpha`; accepted at `k = 0` if the cap holds,
 //!   otherwise the `k = 1` equation does not depend on `lambda` and the status is infeasible.
 //!
@@ -110,11 +122,15 @@ const LAMBDA_MAX: f64 = 1e12;
 const MAX_HALVINGS: usize = 40;
 /// Armijo constant of the line search on `||g / scale||_2`.
 const ARMIJO: f64 = 1e-4;
+/// Newton steps over which a residual below `sqrt(tol)` must halve, or the solve is taken to
+/// have reached the floating-point floor.
+const FLOOR_WINDOW: usize = 10;
 
 /// The paper's active-set method (40)-(49), see the module documentation.
 ///
-/// Input: the reduced problem `r` (`A_k` in (N m)^2 per (N or N m)^2 units of `f_k`, effective
-/// caps `P_k,max - r_k` in the units of power, `alpha` (m) as in (26)). Uses
+/// Input: the reduced problem `r`: `A_k` (m x m) with `f_k^T A_k f_k` a power ((N m)^2 with
+/// unit weights), effective caps `P_k,max - r_k` in the same units, `alpha` (m, wrench units
+/// N and N m) as in (26). Uses
 /// [`Settings::tolerance`] (relative residual of the cap equations and of step 4) and
 /// [`Settings::max_iterations`] (Newton steps per subset and starting point).
 ///
@@ -131,19 +147,6 @@ where
     let lambda_tol = (100.0 * tol).max(1e-12);
     let mut out = ReducedSolution::optimal(Vec::new());
     out.cap_multipliers = vec![0.0; n];
-
-    // Shortcut: a negative effective cap can never be met (P_i >= 0 > cap_i), so step 4
-    // rejects every subset.
-    if let Some(i) = (0..n).find(|&i| r.cap[i].is_some_and(|c| c < 0.0)) {
-        out.status = Status::Infeasible;
-        out.f.clear();
-        out.notes.push(format!(
-            "paper: arm #{i} has a negative effective cap (P_max - r = {:.6e} < 0): no subset can \
-             pass step 4, search skipped",
-            r.cap[i].unwrap_or(0.0)
-        ));
-        return out;
-    }
 
     let ns = NullSpace::new(r);
     let zero = vec![0.0; n];
@@ -163,6 +166,20 @@ where
             _ => 1.0,
         })
         .collect();
+    // Shortcut: an effective cap below -tol * scale_i can never be met even within the
+    // tolerance of step 4 (P_i >= 0), so step 4 would reject every subset. (Caps that are
+    // negative only by rounding, e.g. P_max = 0 minus a residual r_i of 1e-16, are kept: they
+    // behave as zero caps.)
+    if let Some(i) = (0..n).find(|&i| r.cap[i].is_some_and(|c| c < -tol * scale[i])) {
+        out.status = Status::Infeasible;
+        out.f.clear();
+        out.notes.push(format!(
+            "paper: arm #{i} has a negative effective cap (P_max - r = {:.6e} < 0): no subset can \
+             pass step 4, search skipped",
+            r.cap[i].unwrap_or(0.0)
+        ));
+        return out;
+    }
     let capped: Vec<usize> = (0..n).filter(|&i| r.cap[i].is_some()).collect();
     let solver = Newton { ns: &ns, scale: &scale, tol, max_iterations: settings.max_iterations };
 
@@ -217,16 +234,14 @@ where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
     // lambda_i >= 0 (47)/(49).
-    if s.iter().any(|&i| !(p.lambda[i] >= -lambda_tol)) {
+    // (Written so that a NaN fails every test.)
+    if !s.iter().all(|&i| p.lambda[i] >= -lambda_tol) {
         return false;
     }
     // g_i(y0) <= 0 for every capped arm outside S (41).
-    for (i, cap) in r.cap.iter().enumerate() {
-        if let Some(cap) = cap {
-            if !s.contains(&i) && !(p.load[i] - cap <= tol * scale[i]) {
-                return false;
-            }
-        }
+    let g_ok = |i: usize, cap: f64| s.contains(&i) || p.load[i] - cap <= tol * scale[i];
+    if !r.cap.iter().enumerate().all(|(i, cap)| cap.is_none_or(|c| g_ok(i, c))) {
+        return false;
     }
     // B^T (Q + sum lambda_k R_k) B positive definite: its Cholesky factorisation succeeded
     // (`NullSpace::eval` returns no point otherwise; for N = 1 the matrix is 0 x 0).
@@ -355,12 +370,13 @@ impl NullSpace {
                 f0[k * m + d] = r.alpha[d] / n as f64;
             }
         }
-        let a: Vec<DMatrix<f64>> = r.a.iter().map(|a| DMatrix::from_column_slice(m, m, a.as_slice())).collect();
+        let a: Vec<DMatrix<f64>> =
+            r.a.iter().map(|a| DMatrix::from_column_slice(m, m, a.as_slice())).collect();
         let mut kk = Vec::with_capacity(n);
         let mut vk = Vec::with_capacity(n);
-        for k in 0..n {
+        for (k, ak) in a.iter().enumerate() {
             let bk = b.rows(k * m, m);
-            let abk = &a[k] * bk; // A_k B_k, m x (N-1)m
+            let abk = ak * bk; // A_k B_k, m x (N-1)m
             let mut kmat = bk.transpose() * &abk; // B_k^T A_k B_k (48)
             kmat = (&kmat + kmat.transpose()) * 0.5;
             kk.push(kmat);
@@ -381,8 +397,8 @@ impl NullSpace {
             // b(lambda) = sum_k (1 + lambda_k) B_k^T A_k f_{0,k}  (48)
             let mut h = DMatrix::zeros(ny, ny);
             let mut rhs = DVector::zeros(ny);
-            for k in 0..n {
-                let w = 1.0 + lambda[k];
+            for (k, l) in lambda.iter().enumerate() {
+                let w = 1.0 + l;
                 h.zip_apply(&self.kk[k], |x, y| *x += w * y);
                 rhs.axpy(-w, &self.vk[k], 1.0);
             }
@@ -460,11 +476,20 @@ impl Newton<'_> {
         let Some(mut p) = self.ns.eval(&start) else { return Outcome::Failed };
         let all = s.len() == self.ns.n;
         let mut g = self.ns.residuals(&p, s);
+        let mut history: Vec<f64> = Vec::new();
         for _ in 0..self.max_iterations {
             let (res, merit) = self.measure(&g, s);
             if res <= self.tol {
                 return Outcome::Converged(self.finish(p, s, res));
             }
+            // Floating-point floor: below sqrt(tol) but less than halved in FLOOR_WINDOW steps.
+            if history.len() >= FLOOR_WINDOW
+                && res <= self.tol.sqrt()
+                && res > 0.5 * history[history.len() - FLOOR_WINDOW]
+            {
+                return Outcome::Converged(self.finish(p, s, res));
+            }
+            history.push(res);
             *steps += 1;
             let jac = self.ns.jacobian(&p, s);
             let ray: Option<DVector<f64>> =
@@ -481,13 +506,13 @@ impl Newton<'_> {
                 for (c, &i) in s.iter().enumerate() {
                     trial[i] += t * step[c];
                 }
-                if trial.iter().all(|l| l.abs() <= LAMBDA_MAX) {
-                    if let Some(q) = self.ns.eval(&trial) {
-                        let gq = self.ns.residuals(&q, s);
-                        if self.measure(&gq, s).1 <= (1.0 - ARMIJO * t) * merit {
-                            next = Some((q, gq));
-                            break;
-                        }
+                if trial.iter().all(|l| l.abs() <= LAMBDA_MAX)
+                    && let Some(q) = self.ns.eval(&trial)
+                {
+                    let gq = self.ns.residuals(&q, s);
+                    if self.measure(&gq, s).1 <= (1.0 - ARMIJO * t) * merit {
+                        next = Some((q, gq));
+                        break;
                     }
                 }
                 t *= 0.5;
@@ -501,7 +526,7 @@ impl Newton<'_> {
             }
         }
         let res = self.measure(&g, s).0;
-        if res <= self.tol { Outcome::Converged(self.finish(p, s, res)) } else { Outcome::Failed }
+        self.stalled(p, s, res)
     }
 
     /// No further progress: accept at the floating-point floor `sqrt(tol)`, else no root.
@@ -545,10 +570,10 @@ where
     // Scaling guess: P_i ~ P_i(0) / (1 + lambda_i)^2.
     let mut guess = vec![0.0; n];
     for &i in s {
-        if let Some(cap) = r.cap[i] {
-            if cap > 0.0 {
-                guess[i] = (p0.load[i] / cap).sqrt() - 1.0;
-            }
+        if let Some(cap) = r.cap[i]
+            && cap > 0.0
+        {
+            guess[i] = (p0.load[i] / cap).sqrt() - 1.0;
         }
     }
     if guess.iter().any(|x| *x != 0.0) && guess.iter().all(|x| x.is_finite()) {
