@@ -7,7 +7,7 @@ use coload::sim::version::{EXPECTED_MUJOCO, mujoco_version, mujoco_version_numbe
 #[test]
 fn links_mujoco_3_17_0() {
     assert_eq!(mujoco_version(), EXPECTED_MUJOCO);
-    assert_eq!(mujoco_version_number(), 3170);
+    assert_eq!(mujoco_version_number(), 3_017_000); // MuJoCo 3.x: major * 1e6 + minor * 1e3 + patch
 }
 
 #[test]

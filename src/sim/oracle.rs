@@ -1,1 +1,254 @@
-//! (to be written)
+//! The MuJoCo oracle: the terms of the load-distribution problem (THEORY.md (21)-(22)) at one
+//! state, computed by MuJoCo itself, in our conventions (world frame at `O`, twists
+//! `[linear; angular]`, wrenches `[force; moment]`, SI; planar scenes keep rows `[x, z, ry]`).
+//!
+//! - `J_k` (m x n_k): `mj_jac` at `O` on arm k's end-effector body, `[jacp; jacr]` restricted
+//!   to the arm's dof columns.
+//! - `C_k` (n_k, N m or N): `mj_inverse` with equality constraints (and contacts, joint limits,
+//!   friction loss) disabled: `M qdd + c` including armature and passive (damping, spring) forces,
+//!   so that `tau_k = C_k + J_k^T F_k`.
+//! - `w_obj` (m): the object's block of the same `mj_inverse`, i.e. its Newton-Euler force
+//!   `[m (a_O - g); I wdot + w x I w]`, converted from the free-joint convention (angular part in
+//!   the body frame) to the world frame; planar: the three joint forces `[fx, fz, my]`.
+//! - `Jdot_k qdot_k` (m): `mj_jacDot` at `O` on the end-effector body times the arm's `qvel`.
+//! - [`weld_wrenches`]: the wrench `F_k` each weld actually transmits to the object in a running
+//!   simulation, from its `efc_force` rows (`sum_k F_k = w_obj`).
+
+use mujoco_rs::mujoco_c::{mj_jacDot, mjtConstraint, mjtDisableBit, mjtEnableBit, mjtJoint};
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_model::traits::ModelType;
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use super::bridge::{self, WeldGeometry};
+use super::scene::{obj_name, Layout, ObjectJoints, Scene};
+
+/// Errors of the oracle; `file` is the scene's file, and the joint or weld is named.
+#[derive(Debug, thiserror::Error)]
+pub enum OracleError {
+    #[error("{file}: {what} has {got} entries, the model needs {expected}")]
+    Length { file: String, what: &'static str, expected: usize, got: usize },
+    #[error("{file}: {what}[{index}] (joint `{joint}`) is not finite")]
+    NonFinite { file: String, what: &'static str, index: usize, joint: String },
+    #[error("{file}: the quaternion of free joint `{joint}` has norm {norm:e}; it must be a rotation")]
+    BadQuaternion { file: String, joint: String, norm: f64 },
+    #[error("{file}: the data does not belong to this scene's model: {reason}")]
+    ModelMismatch { file: String, reason: String },
+    #[error("{file}: weld `{weld}` has no constraint rows: run mj_forward or mj_step on the data first")]
+    NoWeldRows { file: String, weld: String },
+    #[error("{file}: weld `{weld}` has {rows} constraint rows, expected 6 consecutive ones")]
+    WeldRows { file: String, weld: String, rows: usize },
+    #[error("{file}: MuJoCo could not allocate data: {reason}")]
+    Allocation { file: String, reason: String },
+}
+
+/// One arm's terms at the evaluated state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmTerms {
+    /// `a{k}`.
+    pub name: String,
+    /// `J_k` (m x n_k): joint velocities to the twist of the end-effector point at `O`.
+    pub jacobian: DMatrix<f64>,
+    /// `C_k = M_k qdd_k + h_k` (n_k; N m for hinges, N for slides).
+    pub bias: DVector<f64>,
+    /// `Jdot_k qdot_k` (m; m/s^2 and rad/s^2).
+    pub jdot_qdot: DVector<f64>,
+}
+
+/// All terms at one state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Per arm, in scene order.
+    pub arms: Vec<ArmTerms>,
+    /// `w_obj` (m): what the arms must apply together at `O` (N, N m).
+    pub object_wrench: DVector<f64>,
+    /// The object's twist at `O` (m; m/s, rad/s), world frame.
+    pub object_twist: DVector<f64>,
+    /// The object's acceleration `[a_O; wdot]` at `O` (m; m/s^2, rad/s^2), world frame.
+    pub object_accel: DVector<f64>,
+    /// World position of `O` (m).
+    pub o: [f64; 3],
+}
+
+/// Evaluates [`Snapshot`]s on its own copy of the scene's model, with equality constraints,
+/// contacts, joint limits and friction loss disabled (and discrete-time inverse dynamics off).
+#[derive(Debug)]
+pub struct Oracle {
+    file: String,
+    layout: Layout,
+    data: MjData<Box<MjModel>>,
+}
+
+impl Oracle {
+    /// An oracle for `scene`.
+    ///
+    /// # Errors
+    /// [`OracleError::Allocation`] when MuJoCo cannot allocate the data.
+    pub fn new(scene: &Scene) -> Result<Oracle, OracleError> {
+        let mut model = Box::new(scene.model().clone());
+        let opt = model.opt_mut();
+        opt.disableflags |= mjtDisableBit::mjDSBL_EQUALITY as i32
+            | mjtDisableBit::mjDSBL_CONTACT as i32
+            | mjtDisableBit::mjDSBL_LIMIT as i32
+            | mjtDisableBit::mjDSBL_FRICTIONLOSS as i32;
+        opt.enableflags &= !(mjtEnableBit::mjENBL_INVDISCRETE as i32);
+        let file = scene.file.clone();
+        let data = MjData::try_new(model).map_err(|e| OracleError::Allocation { file: file.clone(), reason: e.to_string() })?;
+        Ok(Oracle { file, layout: scene.layout().clone(), data })
+    }
+
+    /// The scene layout this oracle evaluates.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// The terms at the state `(qpos, qvel, qacc)` (MuJoCo's generalised coordinates: nq, nv, nv;
+    /// the free joint's angular parts in the object's body frame).
+    ///
+    /// # Errors
+    /// [`OracleError`] for a wrong length, a non-finite entry or a zero free-joint quaternion,
+    /// naming the joint; MuJoCo never sees invalid input.
+    pub fn evaluate(&mut self, qpos: &[f64], qvel: &[f64], qacc: &[f64]) -> Result<Snapshot, OracleError> {
+        self.validate(qpos, qvel, qacc)?;
+        self.data.qpos_mut().copy_from_slice(qpos);
+        self.data.qvel_mut().copy_from_slice(qvel);
+        self.data.qacc_mut().copy_from_slice(qacc);
+        self.data.inverse();
+        let (model, data, lay) = (self.data.model(), &self.data, &self.layout);
+        let nv = lay.nv;
+        let task = lay.task;
+        let ob = lay.object.body;
+        let o = data.xpos()[ob];
+        let mut arms = Vec::with_capacity(lay.arms.len());
+        for arm in &lay.arms {
+            let (jp, jr) = data.jac(true, true, &o, arm.ee_body);
+            let jacobian = bridge::task_jacobian(&jp, &jr, nv, &arm.dof_adr, task);
+            let (mut dp, mut dr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+            // SAFETY: model and data belong together; buffers are 3 x nv; body id is in range;
+            // mj_inverse has computed cvel and cdof_dot (mj_comVel) for this state.
+            unsafe { mj_jacDot(model.ffi(), data.ffi(), dp.as_mut_ptr(), dr.as_mut_ptr(), &o, arm.ee_body as i32) };
+            let jdot = bridge::task_jacobian(&dp, &dr, nv, &arm.dof_adr, task);
+            let qd = DVector::from_iterator(arm.dof_adr.len(), arm.dof_adr.iter().map(|&d| data.qvel()[d]));
+            let bias = DVector::from_iterator(arm.dof_adr.len(), arm.dof_adr.iter().map(|&d| data.qfrc_inverse()[d]));
+            arms.push(ArmTerms { name: arm.name.clone(), jacobian, bias, jdot_qdot: jdot * qd });
+        }
+        let (object_wrench, object_twist, object_accel) = match &lay.object.joints {
+            ObjectJoints::Free { dof_adr, .. } => {
+                let rot = bridge::mat3_from_mj(&data.xmat()[ob]);
+                let r = *dof_adr..*dof_adr + 6;
+                (
+                    task.select(&bridge::free_qfrc_to_wrench(&data.qfrc_inverse()[r.clone()], &rot)),
+                    task.select(&bridge::free_qvel_to_twist(&data.qvel()[r.clone()], &rot)),
+                    task.select(&bridge::free_qvel_to_twist(&data.qacc()[r], &rot)),
+                )
+            }
+            ObjectJoints::Planar { dof_adr, .. } => {
+                let pick = |v: &[f64]| DVector::from_iterator(3, dof_adr.iter().map(|&d| v[d]));
+                (pick(data.qfrc_inverse()), pick(data.qvel()), pick(data.qacc()))
+            }
+        };
+        Ok(Snapshot { arms, object_wrench, object_twist, object_accel, o })
+    }
+
+    /// [`Oracle::evaluate`] at the state of a simulation's data (its `qpos`, `qvel`, `qacc`).
+    ///
+    /// # Errors
+    /// See [`Oracle::evaluate`].
+    pub fn evaluate_data<M: ModelType>(&mut self, data: &MjData<M>) -> Result<Snapshot, OracleError> {
+        let (qpos, qvel, qacc) = (data.qpos().to_vec(), data.qvel().to_vec(), data.qacc().to_vec());
+        self.evaluate(&qpos, &qvel, &qacc)
+    }
+
+    fn validate(&self, qpos: &[f64], qvel: &[f64], qacc: &[f64]) -> Result<(), OracleError> {
+        let model = self.data.model();
+        let lay = &self.layout;
+        for (what, v, n) in [("qpos", qpos, lay.nq), ("qvel", qvel, lay.nv), ("qacc", qacc, lay.nv)] {
+            if v.len() != n {
+                return Err(OracleError::Length { file: self.file.clone(), what, expected: n, got: v.len() });
+            }
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                let j = if what == "qpos" { qpos_joint(model, index) } else { model.dof_jntid()[index] as usize };
+                return Err(OracleError::NonFinite { file: self.file.clone(), what, index, joint: obj_name(model, MjtObjBase::mjOBJ_JOINT, j) });
+            }
+        }
+        for j in 0..model.njnt() as usize {
+            let t = model.jnt_type()[j];
+            if t == mjtJoint::mjJNT_FREE || t == mjtJoint::mjJNT_BALL {
+                let a = model.jnt_qposadr()[j] as usize + if t == mjtJoint::mjJNT_FREE { 3 } else { 0 };
+                let norm = qpos[a..a + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
+                if norm.is_nan() || norm <= 1e-6 {
+                    return Err(OracleError::BadQuaternion { file: self.file.clone(), joint: obj_name(model, MjtObjBase::mjOBJ_JOINT, j), norm });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The joint whose `qpos` block holds index `i`.
+fn qpos_joint(model: &MjModel, i: usize) -> usize {
+    let adr = model.jnt_qposadr();
+    (0..adr.len()).rev().find(|&j| adr[j] as usize <= i).unwrap_or(0)
+}
+
+/// The wrench `F_k` (m-vector, world frame at `O`, `[force; moment]`) that each weld `a{k}_weld`
+/// transmits to the object in `data`, from the weld's 6 `efc_force` rows and the body poses
+/// (`xpos`, `xquat`) of the same pipeline pass (see [`bridge::weld_rows_to_object_wrench`]).
+///
+/// `data` must belong to `scene`'s model (equality enabled) and have run `mj_forward` or
+/// `mj_step`. A weld that is inactive (`eq_active` false or equality disabled) transmits zero.
+/// With the object's weight as the only other load, `sum_k F_k = w_obj`.
+///
+/// # Errors
+/// [`OracleError::ModelMismatch`] for data of another model; [`OracleError::NoWeldRows`] when
+/// the constraint pipeline has not run; [`OracleError::WeldRows`] for an unexpected row layout.
+pub fn weld_wrenches<M: ModelType>(scene: &Scene, data: &MjData<M>) -> Result<Vec<DVector<f64>>, OracleError> {
+    let lay = scene.layout();
+    let file = || scene.file.clone();
+    let model = data.model();
+    let sizes = [(model.nq() as usize, lay.nq), (model.nv() as usize, lay.nv), (model.neq() as usize, lay.neq), (model.nbody() as usize, lay.nbody)];
+    if sizes.iter().any(|(a, b)| a != b) {
+        return Err(OracleError::ModelMismatch { file: file(), reason: format!("(nq, nv, neq, nbody) differ: {sizes:?}") });
+    }
+    let m = lay.task.dim();
+    let off = mjtDisableBit::mjDSBL_EQUALITY as i32 | mjtDisableBit::mjDSBL_CONSTRAINT as i32;
+    let disabled = model.opt().disableflags & off != 0;
+    let (types, ids) = (data.efc_type(), data.efc_id());
+    // SAFETY: efc_force is filled by the constraint solver of mj_forward / mj_step; rows are
+    // only read when the constraint rows exist (nefc > 0), which that same pass created.
+    let force = unsafe { data.efc_force() };
+    let (xpos, xquat) = (data.xpos(), data.xquat());
+    let ob = lay.object.body;
+    let o = Vector3::from(xpos[ob]);
+    let mut out = Vec::with_capacity(lay.arms.len());
+    for arm in &lay.arms {
+        let wname = || obj_name(model, MjtObjBase::mjOBJ_EQUALITY, arm.weld);
+        if model.eq_obj1id()[arm.weld] as usize != arm.ee_body || model.eq_obj2id()[arm.weld] as usize != ob {
+            return Err(OracleError::ModelMismatch { file: file(), reason: format!("weld `{}` joins other bodies", wname()) });
+        }
+        if disabled || !data.eq_active()[arm.weld] {
+            out.push(DVector::zeros(m));
+            continue;
+        }
+        let rows: Vec<usize> = (0..types.len())
+            .filter(|&r| types[r] == mjtConstraint::mjCNSTR_EQUALITY && ids[r] as usize == arm.weld)
+            .collect();
+        if rows.is_empty() {
+            return Err(OracleError::NoWeldRows { file: file(), weld: wname() });
+        }
+        if rows.len() != 6 || rows[5] != rows[0] + 5 || force.len() < rows[0] + 6 {
+            return Err(OracleError::WeldRows { file: file(), weld: wname(), rows: rows.len() });
+        }
+        let efc: [f64; 6] = force[rows[0]..rows[0] + 6].try_into().expect("six rows");
+        let eq = &model.eq_data()[arm.weld];
+        let g = WeldGeometry {
+            q0: xquat[arm.ee_body],
+            q1: xquat[ob],
+            x1: xpos[ob],
+            anchor: [eq[0], eq[1], eq[2]],
+            relquat: [eq[6], eq[7], eq[8], eq[9]],
+            torquescale: eq[10],
+        };
+        out.push(lay.task.select(&bridge::weld_rows_to_object_wrench(&efc, &g, &o)));
+    }
+    Ok(out)
+}

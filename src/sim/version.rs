@@ -14,7 +14,7 @@ pub fn mujoco_version() -> String {
     unsafe { CStr::from_ptr(mj_versionString()).to_string_lossy().into_owned() }
 }
 
-/// MuJoCo's numeric version (e.g. 3170 for 3.17.0).
+/// MuJoCo's numeric version (3_017_000 for 3.17.0).
 pub fn mujoco_version_number() -> i32 {
     // SAFETY: mj_version has no preconditions.
     unsafe { mj_version() }
