@@ -1,1 +1,229 @@
-//! (to be written)
+//! Forward kinematics, world-frame point Jacobians and the bias acceleration `Jdot qdot`.
+//!
+//! Each joint `i` contributes a world-frame motion axis `S_i` (Featherstone (2008) ch. 4,
+//! joint motion subspaces, in absolute coordinates about the base origin `o`): a hinge with world axis `u` through the
+//! anchor `a` has `S = (u, (a - o) x u)` (angular, linear at `o`), a slide `S = (0, u)`.
+//! Link velocities are `v_k = sum S_i qdot_i` over the joints up to link `k`; `S_i` moves with
+//! the frame that carries it, so `Sdot_i = v_(i-1) x S_i` (the motion cross product, Featherstone ch. 2), `v_(i-1)` being the velocity
+//! of that frame (the parent's velocity plus the link's earlier joints).
+//!
+//! For a world point `p` rigidly attached to link `k` the Jacobian column of joint `i` (on
+//! the path to `k`) is `[S_i.lin + S_i.ang x (p - o); S_i.ang]` (`[linear; angular]`, m = 6):
+//! `u x (p - a)` and `u` for a hinge, `u` and `0` for a slide, as MuJoCo's `mj_jac`.
+//!
+//! `Jdot qdot` is defined by `[pddot; wdot] = J qddot + Jdot qdot`, with `pddot` the classical
+//! acceleration of the material point and `wdot` the link's angular acceleration; it equals
+//! `d/dt(J) qdot` for the point moving with the link (MuJoCo's `mj_jacDot` times `qvel`).
+//! With the spatial bias acceleration `b_k = sum Sdot_i qdot_i` (qddot = 0) and the link
+//! velocity `(w, v_o)`: `Jdot qdot = [b.lin + b.ang x r + w x (v_o + w x r); b.ang]`,
+//! `r = p - o` (the `w x (w x r)`-type term is the centripetal part).
+
+use nalgebra::{DMatrix, Matrix6xX, Vector3, Vector6};
+
+use super::error::RobotError;
+use super::math::{Motion, Pose, SpatialInertia, axis_angle};
+use super::model::{Arm, ArmState, JointKind, TaskSpace};
+
+fn six(lin: &Vector3<f64>, ang: &Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
+}
+
+impl Arm {
+    /// Forward kinematics at joint positions `q` (n entries, rad or m; MuJoCo `qpos` of the
+    /// arm's joints): world pose of every link, world joint axes and anchors, motion axes and
+    /// world-frame spatial inertias. Invalidates the velocity stage.
+    ///
+    /// # Errors
+    /// Wrong length or non-finite `q` (naming the joint); a workspace of another arm.
+    pub fn forward_kinematics(&self, q: &[f64], st: &mut ArmState) -> Result<(), RobotError> {
+        self.check_joint_vector("q", q)?;
+        self.check_state(st, 0)?;
+        let o = self.base().pos;
+        let mut parent = *self.base();
+        let mut dof = 0;
+        for (li, link) in self.links().iter().enumerate() {
+            let mut r = parent.rot * link.rot;
+            let mut p = parent.pos + parent.rot * link.pos;
+            for j in &link.joints {
+                let u = r * j.axis;
+                let a = p + r * j.anchor;
+                let dq = q[dof] - j.qpos0;
+                st.s[dof] = match j.kind {
+                    JointKind::Hinge => {
+                        r *= axis_angle(&j.axis, dq);
+                        p = a - r * j.anchor;
+                        Motion { ang: u, lin: (a - o).cross(&u) }
+                    }
+                    JointKind::Slide => {
+                        p += u * dq;
+                        Motion { ang: Vector3::zeros(), lin: u }
+                    }
+                };
+                st.joint_axis[dof] = u;
+                st.joint_anchor[dof] = a;
+                dof += 1;
+            }
+            let pose = Pose { rot: r, pos: p };
+            let c = pose.transform_point(&link.com) - o;
+            let ic = r * link.inertia * r.transpose();
+            st.inertia[li] = SpatialInertia::from_com(link.mass, &c, &ic);
+            st.link_pose[li] = pose;
+            parent = pose;
+        }
+        st.origin = o;
+        st.q.copy_from_slice(q);
+        st.stage = 1;
+        Ok(())
+    }
+
+    /// Link velocities and the motion-axis derivatives for joint velocities `qd` at the
+    /// configuration of the last [`Arm::forward_kinematics`].
+    ///
+    /// # Errors
+    /// Wrong length or non-finite `qd`; forward kinematics not done.
+    pub fn update_velocity(&self, qd: &[f64], st: &mut ArmState) -> Result<(), RobotError> {
+        self.check_joint_vector("qd", qd)?;
+        self.check_state(st, 1)?;
+        let mut v = Motion::zero();
+        let mut b = Motion::zero();
+        let mut dof = 0;
+        for (li, link) in self.links().iter().enumerate() {
+            for _ in &link.joints {
+                let sd = v.cross_motion(&st.s[dof]);
+                st.sdot[dof] = sd;
+                v.add_scaled(&st.s[dof], qd[dof]);
+                b.add_scaled(&sd, qd[dof]);
+                dof += 1;
+            }
+            st.vel[li] = v;
+            st.bias_acc[li] = b;
+        }
+        st.qd.copy_from_slice(qd);
+        st.stage = 2;
+        Ok(())
+    }
+
+    /// World pose of the grasp frame (last link's pose composed with [`Arm::grasp`]).
+    ///
+    /// # Errors
+    /// Forward kinematics not done, or a workspace of another arm.
+    pub fn grasp_pose(&self, st: &ArmState) -> Result<Pose, RobotError> {
+        self.check_state(st, 1)?;
+        Ok(st.link_pose[self.end_link()].compose(self.grasp()))
+    }
+
+    /// The 6 x n world-frame Jacobian `[linear; angular]` of the world point `point` (m)
+    /// rigidly attached to link `link`, written into `out` (6 x n, resized if needed; no
+    /// allocation when already 6 x n). Columns of joints beyond `link` are zero.
+    ///
+    /// # Errors
+    /// Bad link index; forward kinematics not done; non-finite `point`.
+    pub fn point_jacobian(
+        &self,
+        st: &ArmState,
+        link: usize,
+        point: &Vector3<f64>,
+        out: &mut Matrix6xX<f64>,
+    ) -> Result<(), RobotError> {
+        self.check_state(st, 1)?;
+        self.check_link(link)?;
+        self.check_point(point)?;
+        if out.ncols() != self.dof() {
+            *out = Matrix6xX::zeros(self.dof());
+        }
+        let r = point - st.origin;
+        for i in 0..self.dof() {
+            let col = if self.dof_link(i) <= link {
+                let (lin, ang) = st.s[i].at_point(&r);
+                six(&lin, &ang)
+            } else {
+                Vector6::zeros()
+            };
+            out.set_column(i, &col);
+        }
+        Ok(())
+    }
+
+    /// The task rows of [`Arm::point_jacobian`] as an m x n matrix (m = 6, or 3 for
+    /// [`TaskSpace::Planar`]: rows `[vx, vz, wy]`). With `point` at the object reference point
+    /// `O` and `link` the end link, this is the `J_k` of the load distributor (the twist of a
+    /// frame on the end effector coincident with `O`). Allocates the result.
+    ///
+    /// # Errors
+    /// As [`Arm::point_jacobian`].
+    pub fn point_jacobian_task(
+        &self,
+        st: &ArmState,
+        link: usize,
+        point: &Vector3<f64>,
+        task: TaskSpace,
+    ) -> Result<DMatrix<f64>, RobotError> {
+        let mut full = Matrix6xX::zeros(self.dof());
+        self.point_jacobian(st, link, point, &mut full)?;
+        let rows = task.rows();
+        Ok(DMatrix::from_fn(rows.len(), self.dof(), |r, c| full[(rows[r], c)]))
+    }
+
+    /// The Jacobian of the grasp frame origin (on the last link), see [`Arm::point_jacobian`].
+    ///
+    /// # Errors
+    /// As [`Arm::point_jacobian`].
+    pub fn grasp_jacobian(&self, st: &ArmState, out: &mut Matrix6xX<f64>) -> Result<(), RobotError> {
+        let p = self.grasp_pose(st)?.pos;
+        self.point_jacobian(st, self.end_link(), &p, out)
+    }
+
+    /// `Jdot qdot` of the world point `point` rigidly attached to `link` (see the module
+    /// docs): `[m/s^2; rad/s^2]`, world frame, at the velocities of the last
+    /// [`Arm::update_velocity`].
+    ///
+    /// # Errors
+    /// Bad link index; velocities not updated; non-finite `point`.
+    pub fn point_jdot_qdot(
+        &self,
+        st: &ArmState,
+        link: usize,
+        point: &Vector3<f64>,
+    ) -> Result<Vector6<f64>, RobotError> {
+        self.check_state(st, 2)?;
+        self.check_link(link)?;
+        self.check_point(point)?;
+        let r = point - st.origin;
+        let b = &st.bias_acc[link];
+        let v = &st.vel[link];
+        let (vp, w) = v.at_point(&r);
+        let lin = b.lin + b.ang.cross(&r) + w.cross(&vp);
+        Ok(six(&lin, &b.ang))
+    }
+
+    /// `Jdot qdot` of the grasp frame origin.
+    ///
+    /// # Errors
+    /// As [`Arm::point_jdot_qdot`].
+    pub fn grasp_jdot_qdot(&self, st: &ArmState) -> Result<Vector6<f64>, RobotError> {
+        let p = self.grasp_pose(st)?.pos;
+        self.point_jdot_qdot(st, self.end_link(), &p)
+    }
+
+    /// The twist `J qdot = [v_p; w]` (m/s; rad/s), world frame, of the world point `point`
+    /// attached to `link`, at the velocities of the last [`Arm::update_velocity`].
+    ///
+    /// # Errors
+    /// Bad link index; velocities not updated; non-finite `point`.
+    pub fn point_twist(&self, st: &ArmState, link: usize, point: &Vector3<f64>) -> Result<Vector6<f64>, RobotError> {
+        self.check_state(st, 2)?;
+        self.check_link(link)?;
+        self.check_point(point)?;
+        let (lin, ang) = st.vel[link].at_point(&(point - st.origin));
+        Ok(six(&lin, &ang))
+    }
+
+    fn check_point(&self, p: &Vector3<f64>) -> Result<(), RobotError> {
+        match p.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => {
+                Err(RobotError::NonFinite { arm: self.name().to_owned(), what: format!("point[{i}]"), value: p[i] })
+            }
+        }
+    }
+}

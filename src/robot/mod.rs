@@ -1,10 +1,29 @@
 //! Native kinematics and dynamics of serial arms and the held object (no MuJoCo calls at run
 //! time). Built once from a loaded MuJoCo model's arrays (`sim/native.rs`), so that studies can
 //! give the controller's model deliberate errors while MuJoCo stays the truth.
+//!
+//! Conventions (as everywhere in the crate): twists `[linear; angular]`, wrenches
+//! `[force; moment]`, world frame, SI units; quaternions are MuJoCo's `(w, x, y, z)`.
+//!
+//! - [`math`]: poses, SO(3) exp/log, the SE(3) pose error.
+//! - [`model`]: the arm (a serial chain of rigid links with hinge/slide joints) and its
+//!   per-evaluation workspace [`model::ArmState`].
+//! - [`kinematics`]: forward kinematics, point Jacobians, `Jdot qdot`.
+//! - [`dynamics`]: RNEA inverse dynamics and the CRBA mass matrix.
+//! - [`object`]: the held rigid object and its Newton-Euler wrench.
+//! - [`ik`]: damped least-squares inverse kinematics.
+//! - [`closed_chain`]: each arm's `q, qdot, qddot` from the object's motion and the grasps.
 
 pub mod closed_chain;
 pub mod dynamics;
+pub mod error;
 pub mod ik;
 pub mod kinematics;
+pub mod math;
 pub mod model;
 pub mod object;
+
+pub use error::RobotError;
+pub use math::Pose;
+pub use model::{Arm, ArmState, Joint, JointKind, Link, TaskSpace};
+pub use object::{ObjectKind, RigidMotion, RigidObject};
