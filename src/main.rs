@@ -1,6 +1,7 @@
 //! `coload`: the command line. Thin: parsing and exit codes; the work is in the library.
 //!
-//! Exit status: 0 success (`optimal`); 2 bad input (message on stderr names the file and
+//! Exit status: 0 success (`optimal`); 1 `validate` found the native model and MuJoCo
+//! disagreeing (the quantities are named on stderr); 2 bad input (message on stderr names the file and
 //! field); 3 a valid answer that no distribution exists (`infeasible`, `singular`); 4 the
 //! solver stopped at its iteration limit.
 
@@ -43,6 +44,34 @@ enum Command {
     Ellipsoid {
         /// Problem file (the same format as `distribute`).
         file: PathBuf,
+        /// Output format.
+        #[arg(long, short, value_enum, default_value = "json")]
+        format: Format,
+    },
+    /// Write an MJCF scene of arms holding an object (planar, tri, quad, or ring with --arms N),
+    /// with a `grasp` keyframe in which every weld is satisfied.
+    #[cfg(feature = "sim")]
+    Scene {
+        /// planar (3 planar 3-joint arms), tri (3 x 6-joint), quad (4 x 6-joint), ring (N x 6-joint).
+        kind: String,
+        /// Number of arms (ring: 3..=64).
+        #[arg(long)]
+        arms: Option<usize>,
+        /// Output file (default: standard output).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+    },
+    /// Check the native kinematics and dynamics against MuJoCo at random consistent states.
+    #[cfg(feature = "sim")]
+    Validate {
+        /// Scene file (MJCF following models/README.md).
+        model: PathBuf,
+        /// Number of random states.
+        #[arg(long, default_value_t = 20)]
+        samples: usize,
+        /// Seed of the random states.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
         /// Output format.
         #[arg(long, short, value_enum, default_value = "json")]
         format: Format,
@@ -102,6 +131,37 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Format::Table => print!("{}", ellipsoid::render_table(&report)),
             }
             Ok(ExitCode::SUCCESS)
+        }
+        #[cfg(feature = "sim")]
+        Command::Scene { kind, arms, out } => {
+            let xml = coload::sim::scene_gen::scene_by_name(&kind, arms)?;
+            match out {
+                Some(path) => std::fs::write(&path, xml)
+                    .with_context(|| format!("{}: cannot write the scene", path.display()))?,
+                None => print!("{xml}"),
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        #[cfg(feature = "sim")]
+        Command::Validate { model, samples, seed, format } => {
+            use coload::sim::validate::{self, ValidateOptions};
+            let report = validate::validate(&model, &ValidateOptions { samples, seed })?;
+            match format {
+                Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
+                Format::Table => print!("{}", validate::render_table(&report)),
+            }
+            let failures = report.failures();
+            if failures.is_empty() {
+                Ok(ExitCode::SUCCESS)
+            } else {
+                eprintln!(
+                    "coload: {}: the native model disagrees with MuJoCo above {:.0e}: {}",
+                    model.display(),
+                    validate::THRESHOLD,
+                    failures.join(", ")
+                );
+                Ok(ExitCode::from(1))
+            }
         }
         Command::Version => {
             println!("coload {}", env!("CARGO_PKG_VERSION"));

@@ -152,3 +152,39 @@ fn ellipsoid_of_a_singular_arm_exits_3_naming_it() {
     assert!(stderr(&out).contains("stretched"));
     assert!(stderr(&out).contains("singular.json"));
 }
+
+#[cfg(feature = "sim")]
+#[test]
+fn scene_ring_writes_a_loadable_scene() {
+    let out_path = std::env::temp_dir().join(format!("coload_ring5_{}.xml", std::process::id()));
+    let out = coload(&["scene", "ring", "--arms", "5", "--out", out_path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let scene = coload::sim::scene::Scene::load(&out_path).expect("generated scene loads");
+    assert_eq!(scene.n_arms(), 5);
+    let _ = std::fs::remove_file(&out_path);
+    // Bad requests exit 2 with a message that says what to do.
+    let out = coload(&["scene", "ring"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--arms"), "{}", stderr(&out));
+    let out = coload(&["scene", "ring", "--arms", "65"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = coload(&["scene", "hexapod"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[cfg(feature = "sim")]
+#[test]
+fn validate_prints_the_documented_json_and_exits_0() {
+    let model: PathBuf = [env!("CARGO_MANIFEST_DIR"), "models", "planar_3arm.xml"].iter().collect();
+    let out = coload(&["validate", model.to_str().unwrap(), "--samples", "3", "--seed", "7"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["samples"], 3);
+    for q in ["jacobian", "jdot_qdot", "bias", "object_wrench", "mass_matrix"] {
+        let e = v["max_rel_error"][q].as_f64().unwrap_or_else(|| panic!("missing {q}"));
+        assert!(e < 1e-9, "{q}: {e}");
+    }
+    let out = coload(&["validate", &data("planar.json")]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("planar.json"));
+}

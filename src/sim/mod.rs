@@ -9,4 +9,5 @@ pub mod native;
 pub mod oracle;
 pub mod scene;
 pub mod scene_gen;
+pub mod validate;
 pub mod version;

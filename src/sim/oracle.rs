@@ -149,6 +149,25 @@ impl Oracle {
         Ok(Snapshot { arms, object_wrench, object_twist, object_accel, o })
     }
 
+    /// The oracle's MuJoCo data at the last [`Oracle::evaluate`] (equality, contacts, limits and
+    /// friction loss disabled in its model): positions (`xpos`, `xquat`, ...), velocities and
+    /// the inverse-dynamics results of that state. Before the first evaluation it is MuJoCo's
+    /// fresh data (`qpos0`, nothing computed).
+    pub fn data(&self) -> &MjData<Box<MjModel>> {
+        &self.data
+    }
+
+    /// MuJoCo's joint-space mass matrix `M(q)` (nv x nv, dense, symmetric; kg m^2 / kg m / kg by
+    /// dof kind), armature included, at the `qpos` of the last [`Oracle::evaluate`]: `mj_fullM`
+    /// of the inertia that `mj_inverse` built (`mj_invPosition` runs `mj_crb` / `mj_makeM`).
+    /// Before the first evaluation it is all zeros.
+    pub fn mass_matrix(&self) -> DMatrix<f64> {
+        let nv = self.layout.nv;
+        let mut full = vec![0.0; nv * nv];
+        self.data.full_m(&mut full).expect("buffer is nv x nv");
+        DMatrix::from_row_slice(nv, nv, &full)
+    }
+
     /// [`Oracle::evaluate`] at the state of a simulation's data (its `qpos`, `qvel`, `qacc`).
     ///
     /// # Errors
