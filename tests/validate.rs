@@ -60,7 +60,7 @@ fn shipped_scenes_agree_with_mujoco() {
 #[test]
 fn generated_rings_agree_with_mujoco() {
     let dir = temp_dir("rings");
-    for n in [3, 8] {
+    for n in [3, 8, 16] {
         let path = dir.join(format!("ring_{n}.xml"));
         std::fs::write(&path, ring_scene(n).unwrap()).unwrap();
         let r = validate(&path, &FEW).unwrap();
