@@ -499,8 +499,17 @@ pub fn balanced<D: DimName>(r: &Reduced<D>, settings: &Settings) -> ReducedSolut
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
-    let mut ev = Phi::<D>::new(r.n_arms());
-    let Some(b) = solve_with(r, settings, &mut ev, None) else {
+    balanced_with(r, settings, &mut Phi::new(r.n_arms()))
+}
+
+/// [`balanced`] with the evaluator `ev` (grown to N arms if needed, then reused). Same
+/// result as [`balanced`].
+pub(crate) fn balanced_with<D: DimName>(r: &Reduced<D>, settings: &Settings, ev: &mut Phi<D>) -> ReducedSolution<D>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    ev.ensure(r.n_arms());
+    let Some(b) = solve_with(r, settings, ev, None) else {
         let mut s = closed_form::unconstrained(r);
         s.notes.push("no arm is capped: the balanced distribution is the unconstrained optimum (36)".into());
         return s;
@@ -527,6 +536,14 @@ pub fn cap_scale<D: DimName>(r: &Reduced<D>, settings: &Settings) -> Option<f64>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
-    let mut ev = Phi::<D>::new(r.n_arms());
-    solve_with(r, settings, &mut ev, None).and_then(|b| b.scale.is_finite().then_some(b.scale))
+    cap_scale_with(r, settings, &mut Phi::new(r.n_arms()))
+}
+
+/// [`cap_scale`] with the evaluator `ev` (grown to N arms if needed, then reused).
+pub(crate) fn cap_scale_with<D: DimName>(r: &Reduced<D>, settings: &Settings, ev: &mut Phi<D>) -> Option<f64>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    ev.ensure(r.n_arms());
+    solve_with(r, settings, ev, None).and_then(|b| b.scale.is_finite().then_some(b.scale))
 }

@@ -41,18 +41,20 @@
 //! Feasibility is decided first (`balanced.rs`): the balanced dual multipliers `mu` certify
 //! infeasibility when `g(mu) = phi(mu) + mu . r > 1 + tol`, i.e. `phi(mu) > sum mu_k c_k`, so
 //! `d` grows without bound along `1 + lambda = t mu` (THEORY.md "Feasibility"); the status is
-//! then `infeasible` with `s*` and no wrenches (the dispatcher fills in the balanced
-//! distribution). Arms with an effective cap `c_k <= tol P_k,max` (zero caps) carry `f_k = 0`
-//! and leave the dual (their multiplier is unbounded; reported as 0 with a note). If Newton
+//! then `infeasible` with `s*` and the balanced distribution that test computed (the
+//! dispatcher's infeasible policy, which other capped methods leave to the dispatcher). Arms
+//! with an effective cap `c_k <= tol P_k,max` (zero caps) carry `f_k = 0` and leave the dual
+//! (their multiplier is unbounded; reported as 0 with a note). If Newton
 //! fails while `s* >= 1 - 100 tol` (the feasible set is numerically one point) the balanced
 //! distribution is returned.
 
-use nalgebra::{Cholesky, DefaultAllocator, DimName, OMatrix, OVector, allocator::Allocator};
+use nalgebra::{DefaultAllocator, DimName, OMatrix, OVector, allocator::Allocator};
 
 use super::balanced;
 use super::closed_form;
 use super::reduced::Reduced;
-use super::solution::ReducedSolution;
+use super::solution::{BALANCED_FALLBACK_NOTE, ReducedSolution};
+use super::spd;
 use super::status::{Settings, Status};
 
 /// Armijo sufficient-increase fraction.
@@ -80,7 +82,9 @@ where
     pub hess: Vec<f64>,
     /// Scratch space of the Newton solvers (taken out with `std::mem::take` while in use).
     pub work: Work,
-    chol: Option<Cholesky<f64, D>>,
+    /// Cholesky factor of `M(u)` at the last point (`spd.rs`), valid when `chol_ok`.
+    chol: OMatrix<f64, D, D>,
+    chol_ok: bool,
     scratch: Vec<OVector<f64, D>>,
 }
 
@@ -123,6 +127,21 @@ impl<D: DimName> Phi<D>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
+    /// Grow the buffers to hold at least `n` arms (no-op when they already do). Every
+    /// buffer is written before it is read within an evaluation or a Newton solve, so a
+    /// reused evaluator gives the same results as a fresh one.
+    pub fn ensure(&mut self, n: usize) {
+        if self.f.len() < n {
+            self.f.resize(n, OVector::<f64, D>::zeros());
+            self.scratch.resize(n, OVector::<f64, D>::zeros());
+            self.load.resize(n, 0.0);
+            self.hess.resize(n * n, 0.0);
+        }
+        if self.work.v.len() / 7 < n {
+            self.work = Work::new(n);
+        }
+    }
+
     /// Buffers for up to `n` arms.
     pub fn new(n: usize) -> Self {
         Phi {
@@ -132,7 +151,8 @@ where
             load: vec![0.0; n],
             hess: vec![0.0; n * n],
             work: Work::new(n),
-            chol: None,
+            chol: OMatrix::<f64, D, D>::zeros(),
+            chol_ok: false,
             scratch: vec![OVector::<f64, D>::zeros(); n],
         }
     }
@@ -147,10 +167,12 @@ where
                 *x += w * y; // M(u) = sum A_k^-1 / u_k
             }
         }
-        self.chol = Cholesky::new(m);
-        let Some(chol) = &self.chol else { return false };
+        self.chol_ok = spd::cholesky_into(&m, &mut self.chol);
+        if !self.chol_ok {
+            return false;
+        }
         self.z.copy_from(&r.alpha);
-        chol.solve_mut(&mut self.z); // z = M(u)^-1 alpha
+        spd::solve_mut(&self.chol, &mut self.z); // z = M(u)^-1 alpha
         self.value = r.alpha.dot(&self.z);
         let mut ok = self.value.is_finite();
         for (i, &k) in arms.iter().enumerate() {
@@ -166,10 +188,12 @@ where
     /// (module doc). Returns false if no point has been evaluated.
     pub fn hessian(&mut self, u: &[f64]) -> bool {
         let n = u.len();
-        let Some(chol) = &self.chol else { return false };
+        if !self.chol_ok {
+            return false;
+        }
         for j in 0..n {
             self.scratch[j].copy_from(&self.f[j]);
-            chol.solve_mut(&mut self.scratch[j]); // M^-1 f_j
+            spd::solve_mut(&self.chol, &mut self.scratch[j]); // M^-1 f_j
         }
         for i in 0..n {
             for j in 0..=i {
@@ -186,10 +210,12 @@ where
     /// block of the dual Newton system, without the rows of held arms. False if no point.
     pub fn neg_hessian_block(&mut self, u: &[f64], idx: &[usize], out: &mut [f64]) -> bool {
         let nf = idx.len();
-        let Some(chol) = &self.chol else { return false };
+        if !self.chol_ok {
+            return false;
+        }
         for &j in idx {
             self.scratch[j].copy_from(&self.f[j]);
-            chol.solve_mut(&mut self.scratch[j]); // M^-1 f_j
+            spd::solve_mut(&self.chol, &mut self.scratch[j]); // M^-1 f_j
         }
         for (a, &i) in idx.iter().enumerate() {
             for (b, &j) in idx.iter().enumerate().take(a + 1) {
@@ -437,14 +463,36 @@ where
     }
 }
 
+/// The infeasible answer: the balanced distribution `f` that the feasibility test computed
+/// (the dispatcher's infeasible policy, without solving the balanced problem a second time).
+fn infeasible<D: DimName>(mut out: ReducedSolution<D>, f: Vec<OVector<f64, D>>) -> ReducedSolution<D>
+where
+    DefaultAllocator: Allocator<D>,
+{
+    out.cap_multipliers = vec![0.0; f.len()];
+    out.f = f;
+    out.notes.push(BALANCED_FALLBACK_NOTE.into());
+    out
+}
+
 /// Exact power-capped optimum of (39) by Newton on the concave dual (module doc).
 ///
 /// Returns status `optimal` with `f` (N vectors of length m, equivalent Cartesian forces),
 /// `cap_multipliers = lambda` (N, dimensionless, 0 for uncapped and slack arms),
 /// `equality_multiplier = -2 z` (m), `iterations` = Newton steps and `cap_scale_needed = s*`;
-/// `infeasible` with no wrenches and `s*` (`None` when no scale suffices) when the caps cannot
-/// be met; `iteration_limit` with the last iterate.
+/// `infeasible` with `s*` (`None` when no scale suffices) and the balanced distribution as
+/// `f` (the least-overloaded one, computed by the feasibility test; `cap_multipliers` zero)
+/// when the caps cannot be met; `iteration_limit` with the last iterate.
 pub fn dual<D: DimName>(r: &Reduced<D>, settings: &Settings) -> ReducedSolution<D>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    dual_with(r, settings, &mut Phi::new(r.n_arms()))
+}
+
+/// [`dual`] with the evaluator `ev` (grown to N arms if needed, then reused: the
+/// `Distributor` keeps one across solves). Same result as [`dual`].
+pub(crate) fn dual_with<D: DimName>(r: &Reduced<D>, settings: &Settings, ev: &mut Phi<D>) -> ReducedSolution<D>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
@@ -467,8 +515,8 @@ where
         return unconstrained;
     }
     // Feasibility first: s* and its certificate (balanced.rs, THEORY.md "Feasibility").
-    let mut ev = Phi::<D>::new(n);
-    let Some(bal) = balanced::solve_with(r, settings, &mut ev, Some(&l0)) else { return unconstrained };
+    ev.ensure(n);
+    let Some(bal) = balanced::solve_with(r, settings, ev, Some(&l0)) else { return unconstrained };
     let mut out = ReducedSolution::optimal(Vec::new());
     out.status = Status::Infeasible;
     if !bal.scale.is_finite() {
@@ -477,7 +525,7 @@ where
              or the zero-cap arms would have to carry the object"
                 .into(),
         );
-        return out;
+        return infeasible(out, bal.f);
     }
     out.cap_scale_needed = Some(bal.scale);
     // Infeasible when the certified lower bound g(mu) <= s* exceeds 1: mu is the certificate.
@@ -489,7 +537,7 @@ where
              d(t mu - 1) grows without bound as t -> infinity",
             bal.scale, bal.mu, bal.phi, mu_c
         ));
-        return out;
+        return infeasible(out, bal.f);
     }
     // Zero effective caps pin f_k = 0 (lambda_k -> infinity); the other arms form the dual.
     let pmax = |k: usize| r.cap[k].map_or(0.0, |c| c + r.residual[k]);
@@ -510,7 +558,7 @@ where
     let (outcome, iterations, res) = if arms.is_empty() {
         (Outcome::Failed, 0, f64::INFINITY)
     } else {
-        newton(r, &arms, &cap, &mut lambda, &mut ev, settings)
+        newton(r, &arms, &cap, &mut lambda, ev, settings)
     };
     out.iterations = iterations;
     let degenerate = bal.scale >= 1.0 - 100.0 * tol;

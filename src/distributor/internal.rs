@@ -19,78 +19,98 @@
 //! Without grasp points (all `p_k = 0`) this reduces to the Moore-Penrose split
 //! `F_k^man = w_obj / N`. For task dimensions other than 6 and 3 the same `w_obj / N` is used.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6};
+use nalgebra::{DMatrix, Matrix3, Matrix6};
 
 use super::problem::Problem;
 
-/// Internal wrench of every arm (m x N, column k = `F_k^int` at `O`, world frame).
+/// Internal wrench of every arm (m x N, column k = `F_k^int` at `O`, world frame); empty
+/// (m x 0) when `wrenches` does not have N columns. Allocates the result; see
+/// [`internal_wrenches_into`].
 pub fn internal_wrenches(problem: &Problem, wrenches: &DMatrix<f64>, rho: f64) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(0, 0);
+    internal_wrenches_into(problem, wrenches, rho, &mut out);
+    out
+}
+
+/// [`internal_wrenches`] written into `out`, which is reshaped (reallocated) only when its
+/// shape is not already the result's. No other allocation: the per-arm `Y_k` are rebuilt on
+/// the stack where needed instead of stored.
+pub fn internal_wrenches_into(problem: &Problem, wrenches: &DMatrix<f64>, rho: f64, out: &mut DMatrix<f64>) {
     let m = problem.m();
     let n = problem.n_arms();
-    let mut out = wrenches.clone();
     if wrenches.ncols() != n {
-        return DMatrix::zeros(m, 0);
+        if out.shape() != (m, 0) {
+            *out = DMatrix::zeros(m, 0);
+        }
+        return;
+    }
+    if out.shape() != wrenches.shape() {
+        *out = DMatrix::zeros(m, n);
     }
     let w = problem.object_wrench();
     let any_grasp = problem.arms().iter().any(|a| a.grasp_point.is_some());
     if !any_grasp || !(m == 6 || m == 3) {
-        for k in 0..n {
-            for r in 0..m {
-                out[(r, k)] -= w[r] / n as f64;
+        // F_k^int = F_k - w_obj / N, with w_obj / N once (m <= 6: `Problem::new` checks it).
+        let mut share = [0.0; 6];
+        for (s, x) in share.iter_mut().zip(w.as_slice()) {
+            *s = x / n as f64;
+        }
+        let share = &share[..m];
+        let columns = out.as_mut_slice().chunks_exact_mut(m).zip(wrenches.as_slice().chunks_exact(m));
+        for (o, f) in columns {
+            for ((o, f), s) in o.iter_mut().zip(f).zip(share) {
+                *o = f - s;
             }
         }
-        return out;
+        return;
     }
+    out.as_mut_slice().copy_from_slice(wrenches.as_slice());
     let rho2 = rho * rho;
-    let zero = DVector::zeros(if m == 6 { 3 } else { 2 });
+    let point = |k: usize| -> [f64; 3] {
+        match &problem.arms()[k].grasp_point {
+            Some(p) if m == 6 => [p[0], p[1], p[2]],
+            Some(p) => [p[0], p[1], 0.0],
+            None => [0.0; 3],
+        }
+    };
     if m == 6 {
-        let yk: Vec<Matrix6<f64>> = problem
-            .arms()
-            .iter()
-            .map(|a| {
-                let p = a.grasp_point.as_ref().unwrap_or(&zero);
-                let px = skew(p[0], p[1], p[2]);
-                // G_k M_k G_k^T with G_k = [[I, 0], [[p]x, I]], M_k = diag(I, rho^2 I).
-                let mut y = Matrix6::zeros();
-                y.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
-                y.fixed_view_mut::<3, 3>(0, 3).copy_from(&px.transpose());
-                y.fixed_view_mut::<3, 3>(3, 0).copy_from(&px);
-                y.fixed_view_mut::<3, 3>(3, 3)
-                    .copy_from(&(px * px.transpose() + Matrix3::identity() * rho2));
-                y
-            })
-            .collect();
-        let y: Matrix6<f64> = yk.iter().sum();
+        let yk = |k: usize| {
+            let [x, y, z] = point(k);
+            let px = skew(x, y, z);
+            // G_k M_k G_k^T with G_k = [[I, 0], [[p]x, I]], M_k = diag(I, rho^2 I).
+            let mut y = Matrix6::zeros();
+            y.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+            y.fixed_view_mut::<3, 3>(0, 3).copy_from(&px.transpose());
+            y.fixed_view_mut::<3, 3>(3, 0).copy_from(&px);
+            y.fixed_view_mut::<3, 3>(3, 3).copy_from(&(px * px.transpose() + Matrix3::identity() * rho2));
+            y
+        };
+        let y: Matrix6<f64> = (0..n).map(yk).sum();
         let z = y.cholesky().map(|c| c.solve(&nalgebra::Vector6::from_column_slice(w.as_slice())));
-        let Some(z) = z else { return out };
-        for (k, yk) in yk.iter().enumerate() {
-            let man = yk * z;
+        let Some(z) = z else { return };
+        for k in 0..n {
+            let man = yk(k) * z;
             for r in 0..6 {
                 out[(r, k)] -= man[r];
             }
         }
     } else {
-        let yk: Vec<Matrix3<f64>> = problem
-            .arms()
-            .iter()
-            .map(|a| {
-                let p = a.grasp_point.as_ref().unwrap_or(&zero);
-                // Planar [fx, fy, mz]: mz_O = mz_p + px fy - py fx.
-                let g = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -p[1], p[0], 1.0);
-                g * Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, rho2)) * g.transpose()
-            })
-            .collect();
-        let y: Matrix3<f64> = yk.iter().sum();
-        let Some(c) = y.cholesky() else { return out };
+        let yk = |k: usize| {
+            let [x, y, _] = point(k);
+            // Planar [fx, fy, mz]: mz_O = mz_p + px fy - py fx.
+            let g = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -y, x, 1.0);
+            g * Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, rho2)) * g.transpose()
+        };
+        let y: Matrix3<f64> = (0..n).map(yk).sum();
+        let Some(c) = y.cholesky() else { return };
         let z = c.solve(&nalgebra::Vector3::from_column_slice(w.as_slice()));
-        for (k, yk) in yk.iter().enumerate() {
-            let man = yk * z;
+        for k in 0..n {
+            let man = yk(k) * z;
             for r in 0..3 {
                 out[(r, k)] -= man[r];
             }
         }
     }
-    out
 }
 
 fn skew(x: f64, y: f64, z: f64) -> Matrix3<f64> {

@@ -1,8 +1,10 @@
 //! Optimal load distribution among N cooperating arms: pure mathematics on nalgebra, no
 //! MuJoCo (builds and tests with `--no-default-features`).
 //!
-//! Entry point: [`distribute`]. Every method works on the reduced problem of `reduced.rs`
-//! (the change of variables (23)-(27)) and returns a [`Distribution`].
+//! Entry points: [`distribute`] (one call, allocates its scratch space and result) and
+//! [`Distributor`] (the same solve with scratch space and result buffers kept between calls,
+//! for control loops). Every method works on the reduced problem of `reduced.rs` (the change
+//! of variables (23)-(27)) and returns a [`Distribution`].
 //!
 //! | method | file | what |
 //! |---|---|---|
@@ -30,6 +32,7 @@ pub mod spec;
 pub mod spd;
 pub mod status;
 
+use std::any::Any;
 use std::time::Instant;
 
 use nalgebra::{DefaultAllocator, DimName, U1, U2, U3, U4, U5, U6, allocator::Allocator};
@@ -43,6 +46,9 @@ pub use status::{Method, Settings, Status};
 
 /// Solve `problem` with `method`.
 ///
+/// Allocates a fresh workspace and result each call; for repeated solves (a control loop)
+/// [`Distributor::solve`] gives the same result, bit for bit, without the allocations.
+///
 /// # Errors
 /// [`InputError`] for settings out of range or a problem the method refuses (the `paper`
 /// method above [`Settings::paper_max_arms`] arms). Solver outcomes (infeasible, singular,
@@ -53,6 +59,112 @@ pub fn distribute(
     settings: &Settings,
 ) -> Result<Distribution, InputError> {
     check_settings(settings)?;
+    let mut out = Distribution::blank();
+    solve_with(&mut None, problem, method, settings, &mut out)?;
+    Ok(out)
+}
+
+/// A reusable solver: validated [`Settings`] (the immutable model) plus scratch space and a
+/// result that are allocated by the first solve and reused by the next ones (the mutable
+/// data), in the style of MuJoCo's `mjModel` / `mjData`.
+///
+/// [`Distributor::solve`] returns exactly what [`distribute`] returns for the same problem,
+/// method and settings (same code path; the buffers carry no state between solves). What is
+/// reused:
+/// - the reduced problem (`A_k`, `A_k^-1`, `L_k`, `o_k`, ... of `reduced.rs`, N entries each)
+///   and the reduced solution of the closed-form methods, for the task dimension m of the
+///   last solve (a solve with another m replaces them);
+/// - every vector and matrix of the returned [`Distribution`], resized only when N, m or an
+///   arm's joint count changes.
+///
+/// With the same N, m and joint counts as the previous call, `unconstrained` and `equal`
+/// allocate nothing (apart from active-set names and notes that did not exist before); the
+/// iterative methods (`dual`, `balanced`, `paper`, `socp`) still allocate their own solver
+/// state but reuse the reduction and the result. `Send`, not `Sync`: one per thread.
+pub struct Distributor {
+    settings: Settings,
+    /// `Workspace<D>` for the task dimension of the last solve.
+    workspace: Option<Box<dyn Any + Send>>,
+    out: Distribution,
+}
+
+impl std::fmt::Debug for Distributor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Distributor").field("settings", &self.settings).finish_non_exhaustive()
+    }
+}
+
+impl Distributor {
+    /// A distributor with `settings`. Allocates only an empty result.
+    ///
+    /// # Errors
+    /// [`InputError::Setting`] for settings out of range (as [`distribute`]).
+    pub fn new(settings: Settings) -> Result<Self, InputError> {
+        check_settings(&settings)?;
+        Ok(Distributor { settings, workspace: None, out: Distribution::blank() })
+    }
+
+    /// The settings every solve uses.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// Replace the settings (buffers are kept).
+    ///
+    /// # Errors
+    /// [`InputError::Setting`] for settings out of range; the old settings are then kept.
+    pub fn set_settings(&mut self, settings: Settings) -> Result<(), InputError> {
+        check_settings(&settings)?;
+        self.settings = settings;
+        Ok(())
+    }
+
+    /// Solve `problem` with `method` into the distributor's own result and return it
+    /// (valid until the next solve). Equal to [`distribute`]`(problem, method, settings)`.
+    ///
+    /// # Errors
+    /// As [`distribute`]; the previous result is then left unchanged.
+    pub fn solve(&mut self, problem: &Problem, method: Method) -> Result<&Distribution, InputError> {
+        solve_with(&mut self.workspace, problem, method, &self.settings, &mut self.out)?;
+        Ok(&self.out)
+    }
+
+    /// Solve into `out`, a caller-owned result whose buffers are reused (e.g. the previous
+    /// result of [`distribute`] or of this method); every field is overwritten. Use it to keep
+    /// several results alive; otherwise [`Distributor::solve`] is simpler.
+    ///
+    /// # Errors
+    /// As [`distribute`]; `out` is then left unchanged.
+    pub fn solve_into(&mut self, problem: &Problem, method: Method, out: &mut Distribution) -> Result<(), InputError> {
+        solve_with(&mut self.workspace, problem, method, &self.settings, out)
+    }
+
+    /// The result of the last successful [`Distributor::solve`] (a placeholder with no arms
+    /// and status `singular` before the first one).
+    pub fn last(&self) -> &Distribution {
+        &self.out
+    }
+}
+
+/// Scratch space of one task dimension: the reduced problem, the reduced solution, and the
+/// evaluator of the dual function shared by `dual` and `balanced` (`dual.rs`).
+struct Workspace<D: DimName>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    reduced: Reduced<D>,
+    sol: ReducedSolution<D>,
+    phi: dual::Phi<D>,
+}
+
+/// The shared body of [`distribute`] and [`Distributor`]: `settings` already checked.
+fn solve_with(
+    workspace: &mut Option<Box<dyn Any + Send>>,
+    problem: &Problem,
+    method: Method,
+    settings: &Settings,
+    out: &mut Distribution,
+) -> Result<(), InputError> {
     if method == Method::Paper && problem.n_arms() > settings.paper_max_arms {
         return Err(InputError::TooManyArms {
             method: "paper",
@@ -68,17 +180,18 @@ pub fn distribute(
         });
     }
     let start = Instant::now();
-    let mut d = match problem.m() {
-        1 => run::<U1>(problem, method, settings),
-        2 => run::<U2>(problem, method, settings),
-        3 => run::<U3>(problem, method, settings),
-        4 => run::<U4>(problem, method, settings),
-        5 => run::<U5>(problem, method, settings),
-        6 => run::<U6>(problem, method, settings),
+    match problem.m() {
+        1 => run::<U1>(workspace, problem, method, settings, out),
+        2 => run::<U2>(workspace, problem, method, settings, out),
+        3 => run::<U3>(workspace, problem, method, settings, out),
+        4 => run::<U4>(workspace, problem, method, settings, out),
+        5 => run::<U5>(workspace, problem, method, settings, out),
+        6 => run::<U6>(workspace, problem, method, settings, out),
         m => return Err(InputError::TaskDimension { got: m }),
     };
-    d.solve_time_ns = start.elapsed().as_nanos() as u64;
-    Ok(d)
+    let t = start.elapsed(); // in u64 arithmetic (`as_nanos` goes through u128)
+    out.solve_time_ns = t.as_secs().saturating_mul(1_000_000_000).saturating_add(u64::from(t.subsec_nanos()));
+    Ok(())
 }
 
 fn check_settings(s: &Settings) -> Result<(), InputError> {
@@ -98,57 +211,74 @@ fn check_settings(s: &Settings) -> Result<(), InputError> {
     Ok(())
 }
 
-fn run<D: DimName>(problem: &Problem, method: Method, settings: &Settings) -> Distribution
-where
+fn run<D: DimName>(
+    slot: &mut Option<Box<dyn Any + Send>>,
+    problem: &Problem,
+    method: Method,
+    settings: &Settings,
+    out: &mut Distribution,
+) where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
+    Workspace<D>: Send + 'static,
 {
-    let reduced = match Reduced::<D>::new(problem, settings.max_condition) {
-        Ok(r) => r,
-        Err(s) => return solution::singular(problem, method, s.arm, s.condition),
+    if !slot.as_ref().is_some_and(|w| w.is::<Workspace<D>>()) {
+        let fresh = Workspace::<D> {
+            reduced: Reduced::empty(),
+            sol: ReducedSolution::optimal(Vec::new()),
+            phi: dual::Phi::new(0),
+        };
+        *slot = Some(Box::new(fresh));
+    }
+    let Some(ws) = slot.as_mut().and_then(|w| w.downcast_mut::<Workspace<D>>()) else {
+        unreachable!("the workspace was just made for this task dimension")
     };
-    let mut sol = match method {
-        Method::Unconstrained => closed_form::unconstrained(&reduced),
-        Method::Equal => closed_form::equal(&reduced, problem.object_wrench().as_slice()),
-        Method::Paper => paper_active_set::paper(&reduced, settings),
-        Method::Dual => dual::dual(&reduced, settings),
-        Method::Socp => conic::socp(problem, &reduced, settings),
-        Method::Balanced => balanced::balanced(&reduced, settings),
-    };
+    if let Err(s) = ws.reduced.rebuild(problem, settings.max_condition) {
+        return solution::singular_into(problem, method, s.arm, s.condition, out);
+    }
+    let Workspace { reduced, sol, phi } = ws;
+    let reduced = &*reduced;
+    match method {
+        Method::Unconstrained => closed_form::unconstrained_into(reduced, sol),
+        Method::Equal => closed_form::equal_into(reduced, problem.object_wrench().as_slice(), sol),
+        Method::Paper => *sol = paper_active_set::paper(reduced, settings),
+        Method::Dual => *sol = dual::dual_with(reduced, settings, phi),
+        Method::Socp => *sol = conic::socp(problem, reduced, settings),
+        Method::Balanced => *sol = balanced::balanced_with(reduced, settings, phi),
+    }
     if sol.status == Status::Singular {
-        return solution::singular(problem, method, 0, f64::INFINITY);
+        return solution::singular_into(problem, method, 0, f64::INFINITY, out);
     }
     let fill_from_balanced = sol.status == Status::Infeasible
         && sol.f.is_empty()
         && problem.has_caps()
         && method.enforces_caps();
     if sol.f.len() != problem.n_arms() && !fill_from_balanced {
-        let mut d = solution::no_answer(problem, method, sol.status, sol.iterations, sol.notes);
-        d.cap_scale_needed = sol.cap_scale_needed.filter(|s| s.is_finite());
-        return d;
+        solution::no_answer_into(problem, method, sol.status, sol.iterations, &mut sol.notes, out);
+        out.cap_scale_needed = sol.cap_scale_needed.filter(|s| s.is_finite());
+        return;
     }
     // Infeasible policy (shared by every capped method): report s* and return the balanced
-    // distribution, the one that overloads the caps least.
+    // distribution, the one that overloads the caps least. `dual` computes it on its own (it
+    // needs s* anyway) and returns it with status infeasible; the others leave `f` empty.
     if problem.has_caps() && method.enforces_caps() {
         if sol.status == Status::Infeasible && sol.f.is_empty() {
-            let b = balanced::balanced(&reduced, settings);
+            let b = balanced::balanced_with(reduced, settings, phi);
             if b.f.len() != problem.n_arms() {
-                let mut notes = sol.notes;
-                notes.extend(b.notes);
-                let mut d =
-                    solution::no_answer(problem, method, Status::Infeasible, sol.iterations, notes);
-                d.cap_scale_needed = sol.cap_scale_needed.or(b.cap_scale_needed);
-                return d;
+                sol.notes.extend(b.notes);
+                solution::no_answer_into(problem, method, Status::Infeasible, sol.iterations, &mut sol.notes, out);
+                out.cap_scale_needed = sol.cap_scale_needed.or(b.cap_scale_needed);
+                return;
             }
             sol.f = b.f;
             sol.cap_scale_needed = sol.cap_scale_needed.or(b.cap_scale_needed);
-            sol.notes.push("caps infeasible: wrenches are the balanced distribution".into());
+            sol.notes.push(solution::BALANCED_FALLBACK_NOTE.into());
         }
         if sol.cap_scale_needed.is_none() {
-            sol.cap_scale_needed = balanced::cap_scale(&reduced, settings);
+            sol.cap_scale_needed = balanced::cap_scale_with(reduced, settings, phi);
         }
     }
     if sol.cap_multipliers.len() != problem.n_arms() {
         sol.cap_multipliers.resize(problem.n_arms(), 0.0);
     }
-    solution::finish(problem, &reduced, method, sol, settings.internal_length)
+    solution::finish_into(problem, reduced, method, sol, settings.internal_length, out)
 }

@@ -57,7 +57,21 @@ impl<D: DimName> Reduced<D>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
-    /// Build the reduced problem.
+    /// A reduced problem with no arms, to be filled by [`Reduced::rebuild`]. Allocates nothing.
+    pub fn empty() -> Self {
+        Reduced {
+            a: Vec::new(),
+            a_inv: Vec::new(),
+            a_chol: Vec::new(),
+            offset: Vec::new(),
+            residual: Vec::new(),
+            cap: Vec::new(),
+            alpha: OVector::<f64, D>::zeros(),
+            condition: Vec::new(),
+        }
+    }
+
+    /// Build the reduced problem (allocates its eight per-arm vectors, N entries each).
     ///
     /// # Errors
     /// The first arm whose estimated condition number exceeds `max_condition` (a value,
@@ -66,71 +80,112 @@ where
     /// # Panics
     /// If `problem.m() != D::DIM` (the dispatcher in `mod.rs` guarantees it).
     pub fn new(problem: &Problem, max_condition: f64) -> Result<Self, SingularArm> {
+        let mut out = Self::empty();
+        out.rebuild(problem, max_condition)?;
+        Ok(out)
+    }
+
+    /// Rebuild `self` in place for `problem`: the same result as [`Reduced::new`], bit for
+    /// bit, reusing the per-arm buffers (no allocation once they have held `problem.n_arms()`
+    /// arms; growing N reallocates as a `Vec` does).
+    ///
+    /// Per arm k: `A_k`, `b_k` and `C_k^T W_k C_k` in one pass over the columns of `J_k`
+    /// (rank-1 updates `A_k += w_l j_l j_l^T` on the lower triangle, then mirrored so `A_k`
+    /// is exactly symmetric), the Cholesky factor
+    /// `L_k`, `A_k^-1 = L_k^-T L_k^-1`, the condition estimate, `o_k = A_k^-1 b_k` (as the
+    /// product with `A_k^-1`), `r_k` and the effective cap; all written straight into the
+    /// per-arm slots.
+    ///
+    /// # Errors
+    /// As [`Reduced::new`]; `self` is then left empty (no arms), its buffers kept.
+    ///
+    /// # Panics
+    /// If `problem.m() != D::DIM`.
+    pub fn rebuild(&mut self, problem: &Problem, max_condition: f64) -> Result<(), SingularArm> {
         let m = D::DIM;
         assert_eq!(problem.m(), m, "Reduced<D> built with the wrong task dimension");
         let n_arms = problem.n_arms();
-        let mut out = Reduced {
-            a: Vec::with_capacity(n_arms),
-            a_inv: Vec::with_capacity(n_arms),
-            a_chol: Vec::with_capacity(n_arms),
-            offset: Vec::with_capacity(n_arms),
-            residual: Vec::with_capacity(n_arms),
-            cap: Vec::with_capacity(n_arms),
-            alpha: OVector::<f64, D>::zeros(),
-            condition: Vec::with_capacity(n_arms),
-        };
+        // Buffers only grow (once per larger N): later rebuilds reuse them.
+        let zero_m = OMatrix::<f64, D, D>::zeros();
+        for v in [&mut self.a, &mut self.a_inv, &mut self.a_chol] {
+            v.truncate(n_arms);
+            v.resize(n_arms, zero_m.clone());
+        }
+        self.offset.truncate(n_arms);
+        self.offset.resize(n_arms, OVector::<f64, D>::zeros());
+        for v in [&mut self.residual, &mut self.condition] {
+            v.clear();
+            v.reserve(n_arms);
+        }
+        self.cap.clear();
+        self.cap.reserve(n_arms);
+        self.alpha.fill(0.0);
+        // The work runs in phases over all arms rather than arm by arm: the arms are
+        // independent, so consecutive factorisations (chains of dependent divisions and
+        // multiply-adds) overlap in the processor. Errors are still those of the first
+        // failing arm in order.
+        // 1. A_k, b_k (in `offset`) and C_k^T W_k C_k (in `residual`, until step 4).
         for (k, arm) in problem.arms().iter().enumerate() {
-            let j = &arm.jacobian;
-            let n = j.ncols();
-            // (27): A_k = J_k W_k J_k^T and b_k = J_k W_k C_k, by hand to avoid temporaries.
-            let mut a = OMatrix::<f64, D, D>::zeros();
-            let mut b = OVector::<f64, D>::zeros();
-            let mut ctwc = 0.0;
-            let js = j.as_slice(); // column-major: column l is js[l m .. (l + 1) m]
-            for (l, col) in js.chunks_exact(m).enumerate().take(n) {
-                let w = arm.weight_of(l);
-                let c = arm.bias[l];
-                ctwc += w * c * c;
-                for r in 0..m {
-                    let jr = col[r] * w;
-                    b[r] += jr * c;
-                    for s in 0..=r {
-                        a[(r, s)] += jr * col[s];
-                    }
-                }
+            let ctwc = normal_terms(arm, &mut self.a[k], &mut self.offset[k]);
+            self.residual.push(ctwc);
+        }
+        // 2. L_k; arms past the first failure are not needed.
+        let mut factored = n_arms;
+        for k in 0..n_arms {
+            if !spd::cholesky_into(&self.a[k], &mut self.a_chol[k]) {
+                factored = k;
+                break;
             }
-            for r in 0..m {
-                for s in 0..r {
-                    a[(s, r)] = a[(r, s)];
-                }
-            }
-            let singular = SingularArm { arm: k, condition: f64::INFINITY };
-            let Some(chol) = spd::cholesky(&a) else { return Err(singular) };
-            let a_inv = spd::inverse_from_cholesky(&chol);
+        }
+        // 3. A_k^-1 and the condition estimate.
+        for k in 0..factored {
+            spd::inverse_from_cholesky_into(&self.a_chol[k], &mut self.a_inv[k]);
             // cond_F(A) = ||A||_F ||A^-1||_F bounds cond_2(A) within a factor m; cond(J W^1/2)
             // is its square root.
-            let condition = (a.norm() * a_inv.norm()).sqrt();
-            if !condition.is_finite() || condition > max_condition {
+            let norm2 = |a: &OMatrix<f64, D, D>| spd::frobenius2_sym::<D>(a.as_slice());
+            let condition = (norm2(&self.a[k]).sqrt() * norm2(&self.a_inv[k]).sqrt()).sqrt();
+            // Infinity fails as `max_condition` is finite (`Settings` checks it).
+            if condition.is_nan() || condition > max_condition {
+                self.clear();
                 return Err(SingularArm { arm: k, condition });
             }
-            let o = spd::solve(&chol, &b);
+            self.condition.push(condition);
+        }
+        if factored < n_arms {
+            self.clear();
+            return Err(SingularArm { arm: factored, condition: f64::INFINITY });
+        }
+        // 4. o_k = A_k^-1 b_k (the product with the inverse: no substitution chains), r_k, the
+        // effective caps and alpha.
+        for (k, arm) in problem.arms().iter().enumerate() {
+            let b = self.offset[k].clone();
+            let o = &mut self.offset[k];
+            super::closed_form::mat_vec(&self.a_inv[k], &b, o);
+            let ctwc = self.residual[k];
             // r_k is exactly 0 for n_k = m (J_k^T is onto); elsewhere drop rounding noise.
-            let residual = if n == m { 0.0 } else { ctwc - b.dot(&o) };
+            let residual = if arm.jacobian.ncols() == m { 0.0 } else { ctwc - b.dot(o) };
             let residual = if residual <= 1e-12 * ctwc { 0.0 } else { residual };
-            out.alpha += &o;
-            out.cap.push(arm.power_cap.map(|p| p - residual));
-            out.a_chol.push(chol);
-            out.a.push(a);
-            out.a_inv.push(a_inv);
-            out.offset.push(o);
-            out.residual.push(residual);
-            out.condition.push(condition);
+            self.alpha += &*o;
+            self.cap.push(arm.power_cap.map(|p| p - residual));
+            self.residual[k] = residual;
         }
         // (26): alpha = w_obj + sum_k o_k.
-        for r in 0..m {
-            out.alpha[r] += problem.object_wrench()[r];
+        for (x, w) in self.alpha.iter_mut().zip(problem.object_wrench().iter()) {
+            *x += w;
         }
-        Ok(out)
+        Ok(())
+    }
+
+    /// Drop every arm, keeping the buffers.
+    fn clear(&mut self) {
+        self.a.clear();
+        self.a_inv.clear();
+        self.a_chol.clear();
+        self.offset.clear();
+        self.residual.clear();
+        self.cap.clear();
+        self.condition.clear();
+        self.alpha.fill(0.0);
     }
 
     /// Number of arms.
@@ -158,4 +213,80 @@ where
     pub fn power(&self, k: usize, f: &OVector<f64, D>) -> f64 {
         self.load(k, f) + self.residual[k]
     }
+}
+
+/// `A_k = J_k W_k J_k^T` into `a` and `b_k = J_k W_k C_k` into `b` (27), by rank-1 updates
+/// over the columns `j_l` of `J_k`: `A += (w_l j_l) j_l^T` on the lower triangle (then
+/// mirrored, so `A_k` is exactly symmetric), `b += (w_l C_l) j_l`. Returns `C_k^T W_k C_k`.
+/// Overwrites `a` and `b`.
+///
+/// The sums run in locals (registers), not in the destination: the compiler cannot tell
+/// that a heap destination does not alias the heap storage of `J_k` and would otherwise
+/// reload after every store. The
+/// loop over the columns of `A` is written out ([`spd::unroll`]) so that every index is a
+/// constant, and the unweighted case has its own loop.
+#[inline]
+fn normal_terms<D: DimName>(arm: &super::problem::Arm, a: &mut OMatrix<f64, D, D>, b: &mut OVector<f64, D>) -> f64
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let m = D::DIM;
+    let mut acc = OMatrix::<f64, D, D>::zeros();
+    let mut bacc = OVector::<f64, D>::zeros();
+    let bias = arm.bias.as_slice();
+    let n = bias.len();
+    // Column-major: column l of J_k is js[l m .. (l + 1) m].
+    let js = &arm.jacobian.as_slice()[..n * m];
+    let ctwc;
+    {
+        let acc = &mut acc.as_mut_slice()[..m * m];
+        let bacc = &mut bacc.as_mut_slice()[..m];
+        ctwc = match &arm.weight {
+            None => rank1_updates::<D, false>(js, bias, &[], acc, bacc),
+            Some(w) => rank1_updates::<D, true>(js, bias, &w.as_slice()[..n], acc, bacc),
+        };
+        // Mirror the lower triangle: (s, r) = (r, s) exactly.
+        spd::unroll!(s in 0..m => {
+            for r in s + 1..m {
+                acc[r * m + s] = acc[s * m + r];
+            }
+        });
+    }
+    *a = acc;
+    *b = bacc;
+    ctwc
+}
+
+/// The loop of [`normal_terms`]: `acc` (lower triangle, column-major m x m) `+= w_l j_l j_l^T`,
+/// `bacc += w_l C_l j_l`; returns `sum_l w_l C_l^2`. `WEIGHTED = false` takes `w_l = 1`.
+#[inline(always)]
+fn rank1_updates<D: DimName, const WEIGHTED: bool>(
+    js: &[f64],
+    bias: &[f64],
+    weights: &[f64],
+    acc: &mut [f64],
+    bacc: &mut [f64],
+) -> f64
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let m = D::DIM;
+    let mut ctwc = 0.0;
+    for (l, &c) in bias.iter().enumerate() {
+        let mut j = OVector::<f64, D>::zeros();
+        j.as_mut_slice().copy_from_slice(&js[l * m..l * m + m]);
+        let j = &j.as_slice()[..m];
+        let (w, wc) = if WEIGHTED { (weights[l], weights[l] * c) } else { (1.0, c) };
+        ctwc += wc * c;
+        for r in 0..m {
+            bacc[r] += wc * j[r];
+        }
+        spd::unroll!(s in 0..m => {
+            let ws = if WEIGHTED { w * j[s] } else { j[s] };
+            for r in s..m {
+                acc[s * m + r] += j[r] * ws;
+            }
+        });
+    }
+    ctwc
 }

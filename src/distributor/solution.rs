@@ -60,6 +60,22 @@ where
             notes: Vec::new(),
         }
     }
+
+    /// Make `self` what [`ReducedSolution::optimal`] gives for `n` forces, in place: status
+    /// `optimal`, `f` resized to `n` (contents unspecified: the caller overwrites them),
+    /// `cap_multipliers` `n` zeros, everything else unset. Keeps the `f`, `cap_multipliers`
+    /// and `notes` buffers (no allocation once they have held `n` entries).
+    pub fn reset(&mut self, n: usize) {
+        self.status = Status::Optimal;
+        self.f.resize(n, OVector::<f64, D>::zeros());
+        self.cap_multipliers.clear();
+        self.cap_multipliers.resize(n, 0.0);
+        self.equality_multiplier = None;
+        self.torque_multipliers = None;
+        self.iterations = 0;
+        self.cap_scale_needed = None;
+        self.notes.clear();
+    }
 }
 
 /// One constraint that binds at the returned distribution.
@@ -157,11 +173,20 @@ impl Distribution {
 }
 
 fn active_name(arms: &[String], a: &Active) -> String {
-    match a {
-        Active::PowerCap { arm } => format!("{}:power", arms[*arm]),
-        Active::TorqueUpper { arm, joint } => format!("{}:j{joint}:upper", arms[*arm]),
-        Active::TorqueLower { arm, joint } => format!("{}:j{joint}:lower", arms[*arm]),
-    }
+    let mut s = String::new();
+    write_active_name(arms, a, &mut s);
+    s
+}
+
+/// Append the name of `a` (`a0:power`, `a1:j3:upper`, ...) to `out`.
+fn write_active_name(arms: &[String], a: &Active, out: &mut String) {
+    use std::fmt::Write;
+    // Writing to a String cannot fail.
+    let _ = match a {
+        Active::PowerCap { arm } => write!(out, "{}:power", arms[*arm]),
+        Active::TorqueUpper { arm, joint } => write!(out, "{}:j{joint}:upper", arms[*arm]),
+        Active::TorqueLower { arm, joint } => write!(out, "{}:j{joint}:lower", arms[*arm]),
+    };
 }
 
 fn columns<S: Serializer>(m: &DMatrix<f64>, s: S) -> Result<S::Ok, S::Error> {
@@ -177,47 +202,156 @@ fn vectors<S: Serializer>(v: &[DVector<f64>], s: S) -> Result<S::Ok, S::Error> {
 /// Relative tolerance for calling a constraint active.
 pub const ACTIVE_TOL: f64 = 1e-6;
 
-/// Build the full distribution from a reduced solution.
-pub(crate) fn finish<D: DimName>(
+/// Note added when a capped method's infeasible answer carries the balanced distribution.
+pub(crate) const BALANCED_FALLBACK_NOTE: &str = "caps infeasible: wrenches are the balanced distribution";
+
+impl Distribution {
+    /// A placeholder with no arms (status `singular`, every vector empty), to be overwritten
+    /// by the `*_into` builders below. Allocates only the empty `arms` list.
+    pub(crate) fn blank() -> Self {
+        Distribution {
+            method: Method::Unconstrained,
+            status: Status::Singular,
+            arms: Arc::from(Vec::<String>::new()),
+            wrenches: DMatrix::zeros(0, 0),
+            torques: Vec::new(),
+            powers: Vec::new(),
+            total_power: 0.0,
+            power_caps: Vec::new(),
+            multipliers: Multipliers::default(),
+            active_set: Vec::new(),
+            active_set_names: Vec::new(),
+            cap_scale_needed: None,
+            internal_wrench: DMatrix::zeros(0, 0),
+            internal_wrench_norm: Vec::new(),
+            torque_utilisation: Vec::new(),
+            singular_arm: None,
+            iterations: 0,
+            solve_time_ns: 0,
+            notes: Vec::new(),
+        }
+    }
+}
+
+/// `a . b` summed in two interleaved lanes (vectorises; equal lengths).
+#[inline(always)]
+fn dot2(a: &[f64], b: &[f64]) -> f64 {
+    let (mut s0, mut s1) = (0.0, 0.0);
+    let (ca, cb) = (a.chunks_exact(2), b.chunks_exact(2));
+    let rest: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        s0 += x[0] * y[0];
+        s1 += x[1] * y[1];
+    }
+    s0 + s1 + rest
+}
+
+/// Resize `m` to `rows x cols` (contents unspecified), reallocating only on a shape change.
+fn reshape(m: &mut DMatrix<f64>, rows: usize, cols: usize) {
+    if m.shape() != (rows, cols) {
+        *m = DMatrix::zeros(rows, cols);
+    }
+}
+
+/// Build the full distribution from a reduced solution, writing every field of `out` (its
+/// vectors and matrices are reused: no allocation when N, every `n_k` and m are those of the
+/// previous call, apart from new active-set names and solver notes). `sol.notes` is drained
+/// into `out.notes`; the rest of `sol` is left as it was.
+pub(crate) fn finish_into<D: DimName>(
     problem: &Problem,
     reduced: &Reduced<D>,
     method: Method,
-    sol: ReducedSolution<D>,
+    sol: &mut ReducedSolution<D>,
     internal_length: f64,
-) -> Distribution
-where
+    out: &mut Distribution,
+) where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
     let m = D::DIM;
     let n_arms = problem.n_arms();
     let arms = problem.arms();
-    let mut wrenches = DMatrix::zeros(m, n_arms);
-    let mut torques = Vec::with_capacity(n_arms);
-    let mut powers = Vec::with_capacity(n_arms);
-    let mut active = Vec::new();
-    let mut torque_utilisation = Vec::with_capacity(n_arms);
+    out.method = method;
+    out.status = sol.status;
+    if !Arc::ptr_eq(&out.arms, problem.names()) {
+        out.arms = problem.names().clone();
+    }
+    // Everything that does not depend on the forces first (it can overlap with the end of
+    // the solve), then the per-arm loop.
+    out.notes.clear();
+    out.notes.extend(sol.notes.drain(..).map(Cow::Owned));
+    if problem.has_caps() && !method.enforces_caps() {
+        out.notes.push(Cow::Borrowed("this method ignores power caps"));
+    }
+    if problem.has_torque_limits() && !method.enforces_torque_limits() {
+        out.notes.push(Cow::Borrowed("this method ignores torque limits (use `socp` to enforce them)"));
+    }
+    if sol.cap_scale_needed.is_some_and(|s| !s.is_finite()) {
+        out.notes.push(Cow::Borrowed("no common cap scale makes the caps feasible (s* is infinite)"));
+    }
+    out.power_caps.clear();
+    out.power_caps.extend(arms.iter().map(|a| a.power_cap));
+    out.multipliers.power_caps.clear();
+    out.multipliers.power_caps.extend_from_slice(&sol.cap_multipliers);
+    out.multipliers.torque_limits =
+        sol.torque_multipliers.as_ref().map(|t| t.iter().map(|v| v.iter().copied().collect()).collect());
+    // s* = infinity (no scale helps) is reported as absent, with a note (JSON has no inf).
+    out.cap_scale_needed = sol.cap_scale_needed.filter(|s| s.is_finite());
+    out.singular_arm = None;
+    out.iterations = sol.iterations;
+    out.solve_time_ns = 0;
+    reshape(&mut out.wrenches, m, n_arms);
+    out.torques.truncate(n_arms);
+    out.torques.reserve(n_arms - out.torques.len());
+    out.powers.clear();
+    out.powers.reserve(n_arms);
+    out.active_set.clear();
+    out.torque_utilisation.clear();
+    out.torque_utilisation.reserve(n_arms);
     for (k, arm) in arms.iter().enumerate() {
         // F_k = f_k - o_k (see reduced.rs); tau_k = C_k + J_k^T F_k (21).
         let mut fk = sol.f[k].clone();
         fk -= &reduced.offset[k];
-        let mut tau = arm.bias.clone();
-        tau.gemv_tr(1.0, &arm.jacobian, &fk, 1.0);
-        wrenches.column_mut(k).copy_from_slice(fk.as_slice());
-        let p = arm.power(tau.as_slice());
-        if let Some(cap) = arm.power_cap {
-            if method.enforces_caps()
-                && p >= cap * (1.0 - ACTIVE_TOL) - 1e-12
-                && sol.status != Status::Infeasible
-            {
-                active.push(Active::PowerCap { arm: k });
+        let n_k = arm.bias.len();
+        if k == out.torques.len() {
+            out.torques.push(DVector::zeros(n_k));
+        } else if out.torques[k].len() != n_k {
+            out.torques[k] = DVector::zeros(n_k);
+        }
+        let tau = out.torques[k].as_mut_slice();
+        // tau_j = C_j + J[.., j] . F_k, column by column of J (contiguous), and
+        // P_k = tau^T W_k tau (as `Arm::power`).
+        let fs = &fk.as_slice()[..m];
+        let cols = arm.jacobian.as_slice().chunks_exact(m);
+        let mut p = 0.0;
+        match &arm.weight {
+            None => {
+                for ((t, c), col) in tau.iter_mut().zip(arm.bias.as_slice()).zip(cols) {
+                    *t = c + dot2(&col[..m], fs);
+                    p += *t * *t;
+                }
+            }
+            Some(w) => {
+                let ws = w.as_slice().iter();
+                for (((t, c), col), w) in tau.iter_mut().zip(arm.bias.as_slice()).zip(cols).zip(ws) {
+                    *t = c + dot2(&col[..m], fs);
+                    p += w * *t * *t;
+                }
             }
         }
-        torque_utilisation.push(arm.torque_limit.as_ref().map(|lim| {
+        out.wrenches.as_mut_slice()[k * m..(k + 1) * m].copy_from_slice(fs);
+        if let Some(cap) = arm.power_cap
+            && method.enforces_caps()
+            && p >= cap * (1.0 - ACTIVE_TOL) - 1e-12
+            && sol.status != Status::Infeasible
+        {
+            out.active_set.push(Active::PowerCap { arm: k });
+        }
+        let utilisation = arm.torque_limit.as_ref().map(|lim| {
             let mut u: f64 = 0.0;
-            for (j, (t, l)) in tau.iter().zip(lim.iter()).enumerate() {
+            for (j, (t, l)) in tau.iter().zip(lim.as_slice()).enumerate() {
                 u = u.max(t.abs() / l);
                 if method.enforces_torque_limits() && t.abs() >= l * (1.0 - ACTIVE_TOL) {
-                    active.push(if *t > 0.0 {
+                    out.active_set.push(if *t > 0.0 {
                         Active::TorqueUpper { arm: k, joint: j }
                     } else {
                         Active::TorqueLower { arm: k, joint: j }
@@ -225,13 +359,15 @@ where
                 }
             }
             u
-        }));
-        powers.push(p);
-        torques.push(tau);
+        });
+        out.torque_utilisation.push(utilisation);
+        out.powers.push(p);
     }
-    let equality = match (&sol.equality_multiplier, method) {
-        (Some(nu), _) => nu.iter().copied().collect(),
-        (None, Method::Equal) => Vec::new(),
+    let equality = &mut out.multipliers.equality;
+    equality.clear();
+    match (&sol.equality_multiplier, method) {
+        (Some(nu), _) => equality.extend(nu.iter().copied()),
+        (None, Method::Equal) => {}
         (None, _) => {
             // Stationarity 2 (1 + lambda_k) A_k f_k + nu = 0 holds for every arm at an optimum;
             // average over arms for a symmetric estimate.
@@ -240,92 +376,75 @@ where
                 let s = -2.0 * (1.0 + sol.cap_multipliers[k]) / n_arms as f64;
                 nu += (&reduced.a[k] * &sol.f[k]) * s;
             }
-            nu.iter().copied().collect()
+            equality.extend(nu.iter().copied());
         }
-    };
-    let internal = super::internal::internal_wrenches(problem, &wrenches, internal_length);
-    let internal_wrench_norm = internal.column_iter().map(|c| c.norm()).collect();
-    let mut notes: Vec<Cow<'static, str>> = sol.notes.into_iter().map(Cow::Owned).collect();
-    if problem.has_caps() && !method.enforces_caps() {
-        notes.push(Cow::Borrowed("this method ignores power caps"));
     }
-    if problem.has_torque_limits() && !method.enforces_torque_limits() {
-        notes.push(Cow::Borrowed("this method ignores torque limits (use `socp` to enforce them)"));
+    super::internal::internal_wrenches_into(problem, &out.wrenches, internal_length, &mut out.internal_wrench);
+    out.internal_wrench_norm.clear();
+    if out.internal_wrench.ncols() > 0 {
+        let norm = |c: &[f64]| c.iter().map(|x| x * x).sum::<f64>().sqrt();
+        out.internal_wrench_norm.extend(out.internal_wrench.as_slice().chunks_exact(m).map(norm));
     }
-    if sol.cap_scale_needed.is_some_and(|s| !s.is_finite()) {
-        notes.push(Cow::Borrowed("no common cap scale makes the caps feasible (s* is infinite)"));
-    }
-    let names = problem.names();
-    Distribution {
-        method,
-        status: sol.status,
-        arms: names.clone(),
-        total_power: powers.iter().sum(),
-        power_caps: arms.iter().map(|a| a.power_cap).collect(),
-        wrenches,
-        torques,
-        powers,
-        multipliers: Multipliers {
-            equality,
-            power_caps: sol.cap_multipliers,
-            torque_limits: sol
-                .torque_multipliers
-                .map(|t| t.iter().map(|v| v.iter().copied().collect()).collect()),
-        },
-        active_set_names: active.iter().map(|a| active_name(names, a)).collect(),
-        active_set: active,
-        // s* = infinity (no scale helps) is reported as absent, with a note (JSON has no inf).
-        cap_scale_needed: sol.cap_scale_needed.filter(|s| s.is_finite()),
-        internal_wrench: internal,
-        internal_wrench_norm,
-        torque_utilisation,
-        singular_arm: None,
-        iterations: sol.iterations,
-        solve_time_ns: 0,
-        notes,
+    out.total_power = out.powers.iter().sum();
+    // Names of the active constraints, reusing the strings of the previous call.
+    out.active_set_names.truncate(out.active_set.len());
+    for (i, a) in out.active_set.iter().enumerate() {
+        if i == out.active_set_names.len() {
+            out.active_set_names.push(String::new());
+        }
+        let name = &mut out.active_set_names[i];
+        name.clear();
+        write_active_name(&out.arms, a, name);
     }
 }
 
-/// The distribution reported when an arm is singular: no wrenches, status `singular`.
-pub(crate) fn singular(problem: &Problem, method: Method, arm: usize, condition: f64) -> Distribution {
+/// The distribution reported when an arm is singular, written into `out`: no wrenches,
+/// status `singular`, `singular_arm` set, a note naming the arm.
+pub(crate) fn singular_into(problem: &Problem, method: Method, arm: usize, condition: f64, out: &mut Distribution) {
     let note = format!(
         "arm `{}` is singular: condition number of J W^1/2 about {condition:.3e} exceeds the limit \
          (setting max_condition)",
         problem.arms()[arm].name
     );
-    let mut d = no_answer(problem, method, Status::Singular, 0, vec![note]);
-    d.singular_arm = Some((arm, condition));
-    d
+    no_answer_into(problem, method, Status::Singular, 0, &mut vec![note], out);
+    out.singular_arm = Some((arm, condition));
 }
 
-/// A distribution without wrenches (a solver that produced no iterate).
-pub(crate) fn no_answer(
+/// A distribution without wrenches (a solver that produced no iterate), written into `out`
+/// (every field; `notes` is drained into `out.notes`).
+pub(crate) fn no_answer_into(
     problem: &Problem,
     method: Method,
     status: Status,
     iterations: usize,
-    notes: Vec<String>,
-) -> Distribution {
+    notes: &mut Vec<String>,
+    out: &mut Distribution,
+) {
     let n = problem.n_arms();
-    Distribution {
-        method,
-        status,
-        arms: problem.names().clone(),
-        wrenches: DMatrix::zeros(problem.m(), 0),
-        torques: Vec::new(),
-        powers: Vec::new(),
-        total_power: 0.0,
-        power_caps: problem.arms().iter().map(|a| a.power_cap).collect(),
-        multipliers: Multipliers::default(),
-        active_set: Vec::new(),
-        active_set_names: Vec::new(),
-        cap_scale_needed: None,
-        internal_wrench: DMatrix::zeros(problem.m(), 0),
-        internal_wrench_norm: Vec::new(),
-        torque_utilisation: vec![None; n],
-        singular_arm: None,
-        iterations,
-        solve_time_ns: 0,
-        notes: notes.into_iter().map(Cow::Owned).collect(),
+    out.method = method;
+    out.status = status;
+    if !Arc::ptr_eq(&out.arms, problem.names()) {
+        out.arms = problem.names().clone();
     }
+    reshape(&mut out.wrenches, problem.m(), 0);
+    out.torques.clear();
+    out.powers.clear();
+    out.total_power = 0.0;
+    out.power_caps.clear();
+    out.power_caps.extend(problem.arms().iter().map(|a| a.power_cap));
+    out.multipliers.equality.clear();
+    out.multipliers.power_caps.clear();
+    out.multipliers.torque_limits = None;
+    out.active_set.clear();
+    out.active_set_names.clear();
+    out.cap_scale_needed = None;
+    reshape(&mut out.internal_wrench, problem.m(), 0);
+    out.internal_wrench_norm.clear();
+    out.torque_utilisation.clear();
+    out.torque_utilisation.resize(n, None);
+    out.singular_arm = None;
+    out.iterations = iterations;
+    out.solve_time_ns = 0;
+    out.notes.clear();
+    out.notes.extend(notes.drain(..).map(Cow::Owned));
 }
