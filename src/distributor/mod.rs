@@ -71,16 +71,18 @@ pub fn distribute(
 /// [`Distributor::solve`] returns exactly what [`distribute`] returns for the same problem,
 /// method and settings (same code path; the buffers carry no state between solves). What is
 /// reused:
-/// - the reduced problem (`A_k`, `A_k^-1`, `L_k`, `o_k`, ... of `reduced.rs`, N entries each)
-///   and the reduced solution of the closed-form methods, for the task dimension m of the
-///   last solve (a solve with another m replaces them);
+/// - the reduced problem (`A_k`, `A_k^-1`, `L_k`, `o_k`, ... of `reduced.rs`, N entries each),
+///   the reduced solution of the closed-form methods and the dual-function evaluator of
+///   `dual` and `balanced` (N-sized Hessian and Newton scratch), for the task dimension m of
+///   the last solve (a solve with another m replaces them);
 /// - every vector and matrix of the returned [`Distribution`], resized only when N, m or an
 ///   arm's joint count changes.
 ///
 /// With the same N, m and joint counts as the previous call, `unconstrained` and `equal`
-/// allocate nothing (apart from active-set names and notes that did not exist before); the
-/// iterative methods (`dual`, `balanced`, `paper`, `socp`) still allocate their own solver
-/// state but reuse the reduction and the result. `Send`, not `Sync`: one per thread.
+/// allocate nothing (apart from active-set names and notes that did not exist before);
+/// `dual` and `balanced` still allocate their small per-solve vectors, `paper` and `socp`
+/// their whole solver state, all reusing the reduction and the result. Memory is kept at the
+/// largest N seen. `Send`, not `Sync`: one per thread.
 pub struct Distributor {
     settings: Settings,
     /// `Workspace<D>` for the task dimension of the last solve.

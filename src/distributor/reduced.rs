@@ -71,7 +71,7 @@ where
         }
     }
 
-    /// Build the reduced problem (allocates its eight per-arm vectors, N entries each).
+    /// Build the reduced problem (allocates its seven per-arm vectors, N entries each).
     ///
     /// # Errors
     /// The first arm whose estimated condition number exceeds `max_condition` (a value,
@@ -87,14 +87,17 @@ where
 
     /// Rebuild `self` in place for `problem`: the same result as [`Reduced::new`], bit for
     /// bit, reusing the per-arm buffers (no allocation once they have held `problem.n_arms()`
-    /// arms; growing N reallocates as a `Vec` does).
+    /// arms; a larger N grows them as a `Vec` grows). [`Reduced::new`] is `empty` + `rebuild`.
     ///
-    /// Per arm k: `A_k`, `b_k` and `C_k^T W_k C_k` in one pass over the columns of `J_k`
-    /// (rank-1 updates `A_k += w_l j_l j_l^T` on the lower triangle, then mirrored so `A_k`
-    /// is exactly symmetric), the Cholesky factor
-    /// `L_k`, `A_k^-1 = L_k^-T L_k^-1`, the condition estimate, `o_k = A_k^-1 b_k` (as the
-    /// product with `A_k^-1`), `r_k` and the effective cap; all written straight into the
-    /// per-arm slots.
+    /// Per arm k: `A_k`, `b_k = J_k W_k C_k` and `C_k^T W_k C_k` in one pass over the columns
+    /// of `J_k` (rank-1 updates `A_k += w_l j_l j_l^T` on the lower triangle, then mirrored so
+    /// `A_k` is exactly symmetric); the Cholesky factor `L_k` (`spd.rs`); `A_k^-1 = L_k^-T
+    /// L_k^-1` and the condition estimate `sqrt(||A_k||_F ||A_k^-1||_F)`; `o_k = A_k^-1 b_k`
+    /// as the product with that inverse (the same forward-error bound, `~ cond(A_k) eps`, as
+    /// the two triangular solves, without their dependency chains); `r_k` and the effective
+    /// cap. Each stage runs over all arms before the next (the arms are independent, so the
+    /// processor overlaps their latency-bound factorisations); everything is written straight
+    /// into the per-arm slots.
     ///
     /// # Errors
     /// As [`Reduced::new`]; `self` is then left empty (no arms), its buffers kept.
@@ -120,10 +123,10 @@ where
         self.cap.clear();
         self.cap.reserve(n_arms);
         self.alpha.fill(0.0);
-        // The work runs in phases over all arms rather than arm by arm: the arms are
+        // The work runs in stages over all arms rather than arm by arm: the arms are
         // independent, so consecutive factorisations (chains of dependent divisions and
-        // multiply-adds) overlap in the processor. Errors are still those of the first
-        // failing arm in order.
+        // multiply-adds) overlap in the processor. The error is still that of the first
+        // failing arm in order, as arm by arm.
         // 1. A_k, b_k (in `offset`) and C_k^T W_k C_k (in `residual`, until step 4).
         for (k, arm) in problem.arms().iter().enumerate() {
             let ctwc = normal_terms(arm, &mut self.a[k], &mut self.offset[k]);
@@ -222,9 +225,8 @@ where
 ///
 /// The sums run in locals (registers), not in the destination: the compiler cannot tell
 /// that a heap destination does not alias the heap storage of `J_k` and would otherwise
-/// reload after every store. The
-/// loop over the columns of `A` is written out ([`spd::unroll`]) so that every index is a
-/// constant, and the unweighted case has its own loop.
+/// reload after every store. The loop over the columns of `A` is written out (`unroll!` of
+/// `spd.rs`) so that every index is a constant, and the unweighted case has its own loop.
 #[inline]
 fn normal_terms<D: DimName>(arm: &super::problem::Arm, a: &mut OMatrix<f64, D, D>, b: &mut OVector<f64, D>) -> f64
 where
