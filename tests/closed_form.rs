@@ -194,6 +194,31 @@ fn pure_moment_is_made_by_forces_perpendicular_to_the_grasp_points() {
 }
 
 #[test]
+fn planar_pure_moment_uses_tangential_forces_in_the_x_z_plane() {
+    // Planar convention: wrench [fx, fz, my], grasp points [x, z]; my = z fx - x fz.
+    let arms: Vec<Arm> = (0..3)
+        .map(|k| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / 3.0 + 0.4;
+            Arm::new(format!("a{k}"), DMatrix::identity(3, 3), DVector::zeros(3))
+                .with_grasp_point(DVector::from_vec(vec![0.2 * a.cos(), 0.2 * a.sin()]))
+        })
+        .collect();
+    let p = Problem::new(DVector::from_vec(vec![0.0, 0.0, 1.5]), arms).unwrap();
+    let d = solve(&p, Method::Unconstrained);
+    let man = &d.wrenches - &d.internal_wrench;
+    let mut moment = 0.0;
+    for k in 0..3 {
+        let gp = p.arms()[k].grasp_point.as_ref().unwrap();
+        let (fx, fz) = (man[(0, k)], man[(1, k)]);
+        assert!((fx * gp[0] + fz * gp[1]).abs() < 1e-12, "arm {k} squeezes");
+        // The force couple turns the same way as my (y-moment of a force at (x, z): z fx - x fz).
+        assert!(gp[1] * fx - gp[0] * fz > 1e-3, "arm {k}: couple opposes the moment");
+        moment += man[(2, k)]; // already at O
+    }
+    assert!((moment - 1.5).abs() < 1e-12, "{moment}");
+}
+
+#[test]
 fn singular_jacobian_is_a_status_not_an_error() {
     let mut j = DMatrix::identity(6, 6);
     j[(5, 5)] = 1e-9; // cond = 1e9 > 1e6

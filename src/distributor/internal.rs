@@ -7,7 +7,7 @@
 //! `F_k = F_k^man + F_k^int`, `F_k^man = Y_k Y^-1 w_obj`, `Y_k = G_k M_k G_k^T`, `Y = sum_k Y_k`,
 //!
 //! i.e. `h^man = M G^T (G M G^T)^-1 w_obj` in grasp-point form, a weighted pseudo-inverse of
-//! `G` with the kinematic metric `M_k = diag(I_3, rho^2 I_3)` (planar: `diag(1, 1, rho^2)`).
+//! `G` with the kinematic metric `M_k = diag(I_3, rho^2 I_3)` (planar, x-z plane `[fx, fz, my]`: `diag(1, 1, rho^2)`).
 //! This is the non-squeezing pseudo-inverse of Erhart and Hirche (IEEE T-RO 2016, "Model and
 //! analysis of the interaction dynamics in cooperative manipulation tasks") for equal virtual
 //! masses: when `O` is the centroid of the grasp points, a pure force is shared equally
@@ -96,9 +96,10 @@ pub fn internal_wrenches_into(problem: &Problem, wrenches: &DMatrix<f64>, rho: f
         }
     } else {
         let yk = |k: usize| {
-            let [x, y, _] = point(k);
-            // Planar [fx, fy, mz]: mz_O = mz_p + px fy - py fx.
-            let g = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -y, x, 1.0);
+            let [x, z, _] = point(k);
+            // Planar, vertical x-z plane as the planar scene: wrench [fx, fz, my], grasp point
+            // (px, pz); my_O = my_p + (p x f)_y = my_p + pz fx - px fz.
+            let g = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, z, -x, 1.0);
             g * Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, rho2)) * g.transpose()
         };
         let y: Matrix3<f64> = (0..n).map(yk).sum();

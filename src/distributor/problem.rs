@@ -34,7 +34,8 @@ pub struct Arm {
     pub torque_limit: Option<DVector<f64>>,
     /// Per-joint weights `w_k` (n_k entries > 0), `W_k = diag(w_k)`; `None` means all ones.
     pub weight: Option<DVector<f64>>,
-    /// Grasp point relative to `O`, world frame (3 entries for m = 6, 2 for m = 3), used only
+    /// Grasp point relative to `O`, world frame (`[x, y, z]` for m = 6; `[x, z]` for m = 3, the
+    /// vertical x-z plane whose wrenches are `[fx, fz, my]`), used only
     /// to split the wrench into its manipulating and internal parts (see `internal.rs`).
     /// `None`: the grasp is taken to be at `O`.
     pub grasp_point: Option<DVector<f64>>,
