@@ -229,25 +229,42 @@ where
     }
 }
 
+/// `x . y` with four independent accumulators (vectorisable; the rows of the dense N x N
+/// systems are contiguous), over the common length of the two slices.
+#[inline]
+pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let mut acc = [0.0f64; 4];
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let (xr, yr) = (xc.remainder(), yc.remainder());
+    for (a, b) in xc.zip(yc) {
+        for l in 0..4 {
+            acc[l] += a[l] * b[l];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (a, b) in xr.iter().zip(yr) {
+        s += a * b;
+    }
+    s
+}
+
 /// In-place Cholesky factorisation `A = L L^T` of a dense symmetric n x n row-major matrix
 /// (lower triangle read and overwritten). False when `A` is not numerically positive definite.
 pub(crate) fn chol_factor(n: usize, a: &mut [f64]) -> bool {
     for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
+        let rj = &a[j * n..j * n + j];
+        let d = a[j * n + j] - dot(rj, rj);
         if !(d > 0.0 && d.is_finite()) {
             return false;
         }
         let d = d.sqrt();
         a[j * n + j] = d;
         for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
+            let (head, tail) = a.split_at_mut(i * n);
+            let s = tail[j] - dot(&tail[..j], &head[j * n..j * n + j]);
+            tail[j] = s / d;
         }
     }
     true
@@ -256,10 +273,7 @@ pub(crate) fn chol_factor(n: usize, a: &mut [f64]) -> bool {
 /// Solve `L L^T x = b` in place with the factor of [`chol_factor`].
 pub(crate) fn chol_solve(n: usize, l: &[f64], b: &mut [f64]) {
     for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
+        let s = b[i] - dot(&l[i * n..i * n + i], &b[..i]);
         b[i] = s / l[i * n + i];
     }
     for i in (0..n).rev() {
