@@ -188,3 +188,14 @@ fn validate_prints_the_documented_json_and_exits_0() {
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("planar.json"));
 }
+
+#[test]
+fn paper_names_the_accepted_subset_by_arm_name() {
+    let file: PathBuf = [env!("CARGO_MANIFEST_DIR"), "experiments", "distribute", "tri_arm.yaml"].iter().collect();
+    let out = coload(&["distribute", file.to_str().unwrap(), "--method", "paper"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let v = json(&out);
+    let notes: Vec<&str> = v["notes"].as_array().unwrap().iter().map(|n| n.as_str().unwrap()).collect();
+    assert!(notes.iter().any(|n| n.contains("accepted subset {a2}")), "{notes:?}");
+    assert_eq!(v["active_set"][0], "a2:power");
+}

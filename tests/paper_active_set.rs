@@ -419,7 +419,7 @@ fn identical_arms_one_binding_cap() {
         assert_eq!(d.active_set_names, vec!["arm0:power".to_string()]);
         // subsets tried: {} then {0}
         assert!(
-            d.notes.iter().any(|s| s.contains("accepted subset {#0}") && s.contains("after 2 subsets")),
+            d.notes.iter().any(|s| s.contains("accepted subset {arm0}") && s.contains("after 2 subsets")),
             "{:?}",
             d.notes
         );
@@ -496,7 +496,7 @@ fn identical_arms_two_binding_caps() {
     }
     // {}, {0}, {1}, {0,1}
     assert!(
-        d.notes.iter().any(|s| s.contains("accepted subset {#0, #1}") && s.contains("after 4 subsets")),
+        d.notes.iter().any(|s| s.contains("accepted subset {a0, a1}") && s.contains("after 4 subsets")),
         "{:?}",
         d.notes
     );
