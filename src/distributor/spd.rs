@@ -34,6 +34,41 @@ macro_rules! unroll {
 }
 pub(crate) use unroll;
 
+/// The factorisation shared by [`cholesky_into`] and [`solve_spd_mut`]: `A = U D U^T` with
+/// unit lower `U`, column-major `n x n` slices (`n = D::DIM`): `t_ij = a_ij - sum_{k<j} U_ik
+/// t_jk` into the lower triangle of `t`, `D_j = t_jj`, `U_ij = t_ij / D_j` into `u`, and
+/// `1 / D_j` into `dinv[j]` for the `j < dinv.len()`. Reads only the lower triangle of `a`.
+///
+/// True when every pivot is positive and finite: the least one > 0 and their sum finite (NaN
+/// or infinity in any pivot makes the sum NaN or infinite), two tests at the end instead of
+/// one per pivot, which the compiler would lower to integer bit tests.
+#[inline(always)]
+fn ldl<D: DimName>(a: &[f64], t: &mut [f64], u: &mut [f64], dinv: &mut [f64]) -> bool {
+    let n = D::DIM;
+    let mut min = f64::INFINITY;
+    let mut sum = 0.0;
+    unroll!(j in 0..n => {
+        for i in j..n {
+            let mut s = a[j * n + i];
+            for k in 0..j {
+                s -= u[k * n + i] * t[k * n + j];
+            }
+            t[j * n + i] = s;
+        }
+        let d = t[j * n + j];
+        min = if d < min { d } else { min };
+        sum += d;
+        let inv = 1.0 / d;
+        if let Some(slot) = dinv.get_mut(j) {
+            *slot = inv;
+        }
+        for i in j + 1..n {
+            u[j * n + i] = t[j * n + i] * inv;
+        }
+    });
+    (min > 0.0) & (sum < f64::INFINITY)
+}
+
 /// Cholesky factor `L` (lower triangular, `A = L L^T`) of a symmetric positive definite `A`;
 /// `None` when a pivot is not positive and finite. Reads only the lower triangle of `A`.
 #[inline]
@@ -67,27 +102,7 @@ where
         let a = &a.as_slice()[..n * n];
         let t = &mut tm.as_mut_slice()[..n * n];
         let u = &mut um.as_mut_slice()[..n * n];
-        // Every pivot must be positive and finite: the least one > 0, and their sum finite
-        // (NaN or infinity in any pivot makes the sum NaN or infinite). Two tests at the end
-        // instead of one per pivot, which the compiler would lower to integer bit tests.
-        let mut min = f64::INFINITY;
-        let mut sum = 0.0;
-        unroll!(j in 0..n => {
-            for i in j..n {
-                let mut s = a[j * n + i];
-                for k in 0..j {
-                    s -= u[k * n + i] * t[k * n + j];
-                }
-                t[j * n + i] = s;
-            }
-            let d = t[j * n + j];
-            min = if d < min { d } else { min };
-            sum += d;
-            let inv = 1.0 / d;
-            for i in j + 1..n {
-                u[j * n + i] = t[j * n + i] * inv;
-            }
-        });
+        let pivots_ok = ldl::<D>(a, t, u, &mut []); // 1 / D_j not needed here
         let o = &mut out.as_mut_slice()[..n * n];
         unroll!(j in 0..n => {
             let sd = t[j * n + j].sqrt();
@@ -97,7 +112,7 @@ where
                 o[j * n + i] = t[j * n + i] * rs;
             }
         });
-        (min > 0.0) & (sum < f64::INFINITY)
+        pivots_ok
     };
     *l = out;
     ok
@@ -253,25 +268,7 @@ where
         let t = &mut tm.as_mut_slice()[..n * n];
         let u = &mut um.as_mut_slice()[..n * n];
         let dinv = &mut dinv.as_mut_slice()[..n];
-        let mut min = f64::INFINITY;
-        let mut sum = 0.0;
-        unroll!(j in 0..n => {
-            for i in j..n {
-                let mut s = a[j * n + i];
-                for k in 0..j {
-                    s -= u[k * n + i] * t[k * n + j];
-                }
-                t[j * n + i] = s;
-            }
-            let d = t[j * n + j];
-            min = if d < min { d } else { min };
-            sum += d;
-            let inv = 1.0 / d;
-            dinv[j] = inv;
-            for i in j + 1..n {
-                u[j * n + i] = t[j * n + i] * inv;
-            }
-        });
+        let pivots_ok = ldl::<D>(a, t, u, dinv);
         let y = &mut ym.as_mut_slice()[..n];
         unroll!(i in 0..n => {
             let mut s = y[i];
@@ -291,7 +288,7 @@ where
             }
             y[i] = s;
         });
-        (min > 0.0) & (sum < f64::INFINITY)
+        pivots_ok
     };
     *b = ym;
     ok
