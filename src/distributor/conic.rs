@@ -740,19 +740,7 @@ where
     let s_col = n_arms * m;
     let mut rows = Rows::default();
     // 1. zero cone.
-    for i in 0..m {
-        let row = rows.row(r.alpha[i] / sigma);
-        for k in 0..n_arms {
-            rows.entry(row, k * m + i, 1.0);
-        }
-    }
-    for &k in &zero_arms {
-        for i in 0..m {
-            let row = rows.row(0.0);
-            rows.entry(row, k * m + i, 1.0);
-        }
-    }
-    rows.cones.push(ZeroConeT(m * (1 + zero_arms.len())));
+    push_balance_rows(&mut rows, r, sigma, &zero_arms);
     // 2. s >= 0.
     let row = rows.row(0.0);
     rows.entry(row, s_col, -1.0);
@@ -853,6 +841,30 @@ impl Rows {
             self.a.v.push(v);
         }
     }
+}
+
+/// Append the zero cone of the object balance, `sum_k g_k = alpha / sigma` (26), (30), with
+/// the stacked scaled forces `g_k` in columns `k m .. (k + 1) m`, and `g_k = 0` for every arm
+/// in `zero_arms` (caps of exactly 0).
+fn push_balance_rows<D: DimName>(rows: &mut Rows, r: &Reduced<D>, sigma: f64, zero_arms: &[usize])
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let m = D::DIM;
+    let n_arms = r.n_arms();
+    for i in 0..m {
+        let row = rows.row(r.alpha[i] / sigma);
+        for k in 0..n_arms {
+            rows.entry(row, k * m + i, 1.0);
+        }
+    }
+    for &k in zero_arms {
+        for i in 0..m {
+            let row = rows.row(0.0);
+            rows.entry(row, k * m + i, 1.0);
+        }
+    }
+    rows.cones.push(ZeroConeT(m * (1 + zero_arms.len())));
 }
 
 /// Append the m rows `sign * L_k^T g_k` (row i: `sum_{j >= i} L_k[j, i] g_k,j`).
@@ -1019,19 +1031,7 @@ where
 
     // 1. Zero cone: sum_k g_k = alpha / sigma (26), (30); g_k = 0 for zero caps.
     let zero_arms: Vec<usize> = (0..n_arms).filter(|&k| r.cap[k] == Some(0.0)).collect();
-    for i in 0..m {
-        let row = rows.row(r.alpha[i] / sigma);
-        for k in 0..n_arms {
-            rows.entry(row, k * m + i, 1.0);
-        }
-    }
-    for &k in &zero_arms {
-        for i in 0..m {
-            let row = rows.row(0.0);
-            rows.entry(row, k * m + i, 1.0);
-        }
-    }
-    rows.cones.push(ZeroConeT(m * (1 + zero_arms.len())));
+    push_balance_rows(&mut rows, r, sigma, &zero_arms);
 
     // 2. Nonnegative cone: torque boxes, tau_k = d_k + J_k^T f_k (21), d_k = C_k - J_k^T o_k.
     let first = rows.b.len();
