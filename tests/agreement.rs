@@ -4,15 +4,11 @@
 
 mod common;
 
-use coload::distributor::{Arm, Distribution, Method, Problem, Settings, Status, distribute};
-use common::{random_problem, rng};
+use coload::distributor::{Arm, Distribution, Method, Problem, Status};
+use common::{solve, random_problem, rng};
 use nalgebra::DVector;
 use proptest::prelude::*;
 use rand::RngExt;
-
-fn solve(p: &Problem, m: Method) -> Distribution {
-    distribute(p, m, &Settings::default()).unwrap()
-}
 
 /// Largest relative difference between the wrenches of two distributions.
 fn wrench_gap(a: &Distribution, b: &Distribution) -> f64 {

@@ -7,40 +7,14 @@
 //! support-function bound `(w . alpha / sum_k sqrt(P_k,max w^T A_k^-1 w))^2 <= s*` (zero bias);
 //! and brute force: no small perturbation `F_k + eps d_k`, `sum d_k = 0`, lowers the max ratio.
 
-use coload::distributor::{Arm, Distribution, Method, Problem, Settings, Status, distribute};
+mod common;
+
+use coload::distributor::{Arm, Distribution, Method, Problem, Status};
+use common::{power, solve, weight_matrix, well_conditioned_jacobian};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn solve(p: &Problem, m: Method) -> Distribution {
-    distribute(p, m, &Settings::default()).unwrap()
-}
-
-/// A random well-conditioned m x n Jacobian: entries in [-1, 1] plus 2 on the diagonal,
-/// redrawn until its condition number is below 30 (the reduction (23)-(27) works with
-/// `A = J W J^T`, whose condition is the square of J's).
-fn jacobian(rng: &mut ChaCha8Rng, m: usize, n: usize) -> DMatrix<f64> {
-    loop {
-        let mut j = DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0));
-        for i in 0..m {
-            j[(i, i)] += 2.0;
-        }
-        let sv = j.clone().svd(false, false).singular_values;
-        if sv.max() < 30.0 * sv.min() {
-            return j;
-        }
-    }
-}
-
-fn weight(arm: &Arm) -> DMatrix<f64> {
-    DMatrix::from_diagonal(&DVector::from_fn(arm.joints(), |j, _| arm.weight_of(j)))
-}
-
-fn power(arm: &Arm, f: &DVector<f64>) -> f64 {
-    let t = &arm.bias + arm.jacobian.transpose() * f;
-    (t.transpose() * weight(arm) * &t)[0]
-}
 
 /// Random team; `frac[k]` scales arm k's cap from its unconstrained power (`None`: uncapped).
 fn random_problem(rng: &mut ChaCha8Rng, m: usize, n: usize, bias: f64, frac: &[Option<f64>]) -> Problem {
@@ -48,7 +22,7 @@ fn random_problem(rng: &mut ChaCha8Rng, m: usize, n: usize, bias: f64, frac: &[O
         .iter()
         .enumerate()
         .map(|(k, _)| {
-            let mut a = Arm::new(format!("a{k}"), jacobian(rng, m, n), DVector::from_fn(n, |_, _| bias * rng.random_range(-1.0..1.0)));
+            let mut a = Arm::new(format!("a{k}"), well_conditioned_jacobian(rng, m, n), DVector::from_fn(n, |_, _| bias * rng.random_range(-1.0..1.0)));
             if n > m {
                 a = a.with_weight(DVector::from_fn(n, |_, _| rng.random_range(0.5..2.0)));
             }
@@ -79,7 +53,7 @@ fn wrenches(d: &Distribution) -> Vec<DVector<f64>> {
 
 /// `r_k = min_F P_k(F)`, computed directly.
 fn residual(arm: &Arm) -> f64 {
-    let w = weight(arm);
+    let w = weight_matrix(arm);
     let a = &arm.jacobian * &w * arm.jacobian.transpose();
     let b = &arm.jacobian * &w * &arm.bias;
     (arm.bias.transpose() * &w * &arm.bias)[0] - b.dot(&a.lu().solve(&b).unwrap())
@@ -95,7 +69,7 @@ fn dual_bound(p: &Problem, mu: &[f64]) -> f64 {
     let mut k = DMatrix::zeros(n * m + m, n * m + m);
     let mut rhs = DVector::zeros(n * m + m);
     for (i, arm) in p.arms().iter().enumerate() {
-        let jw = &arm.jacobian * weight(arm) * (2.0 * mu[i]);
+        let jw = &arm.jacobian * weight_matrix(arm) * (2.0 * mu[i]);
         k.view_mut((i * m, i * m), (m, m)).copy_from(&(&jw * arm.jacobian.transpose()));
         k.view_mut((i * m, n * m), (m, m)).copy_from(&DMatrix::identity(m, m));
         k.view_mut((n * m, i * m), (m, m)).copy_from(&DMatrix::identity(m, m));
@@ -140,7 +114,7 @@ fn check_balanced(p: &Problem, d: &Distribution, rng: &mut ChaCha8Rng) {
 fn identical_arms_share_equally() {
     // Zero bias, equal caps P: w / N each, s* = (w^T A w / N^2) / P = P_min / (N P) (29).
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let j = jacobian(&mut rng, 6, 6);
+    let j = well_conditioned_jacobian(&mut rng, 6, 6);
     let w = DVector::from_vec(vec![1.0, -2.0, 30.0, 0.5, -0.2, 0.1]);
     let n = 4;
     let p_min = (w.transpose() * &j * j.transpose() * &w)[0] / n as f64;
@@ -223,10 +197,10 @@ fn residual_ratio_pins_an_arm() {
     // s* = 2 exactly, arm 0 carries f_0 = 0 (its power is r_0) and mu sits on arm 0.
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut j = DMatrix::zeros(3, 4);
-    j.view_mut((0, 0), (3, 3)).copy_from(&jacobian(&mut rng, 3, 3));
+    j.view_mut((0, 0), (3, 3)).copy_from(&well_conditioned_jacobian(&mut rng, 3, 3));
     let a0 = Arm::new("a0", j, DVector::from_vec(vec![0.0, 0.0, 0.0, 2.0])).with_power_cap(2.0);
     let w = DVector::from_vec(vec![1.0, -1.0, 2.0]);
-    let partners: Vec<Arm> = (1..3).map(|k| Arm::new(format!("a{k}"), jacobian(&mut rng, 3, 3), DVector::zeros(3))).collect();
+    let partners: Vec<Arm> = (1..3).map(|k| Arm::new(format!("a{k}"), well_conditioned_jacobian(&mut rng, 3, 3), DVector::zeros(3))).collect();
     let free = solve(&Problem::new(w.clone(), partners.clone()).unwrap(), Method::Unconstrained);
     let mut arms = vec![a0];
     arms.extend(partners.into_iter().enumerate().map(|(k, a)| a.with_power_cap(free.powers[k])));
@@ -256,9 +230,9 @@ fn zero_caps() {
     assert!((d.cap_scale_needed.unwrap() - ds.cap_scale_needed.unwrap()).abs() < 1e-10);
     // A zero cap on an arm with uncancellable bias power: no scale suffices.
     let mut j = DMatrix::zeros(3, 4);
-    j.view_mut((0, 0), (3, 3)).copy_from(&jacobian(&mut rng, 3, 3));
+    j.view_mut((0, 0), (3, 3)).copy_from(&well_conditioned_jacobian(&mut rng, 3, 3));
     let bad = Arm::new("a0", j, DVector::from_vec(vec![0.0, 0.0, 0.0, 1.0])).with_power_cap(0.0);
-    let other = Arm::new("a1", jacobian(&mut rng, 3, 3), DVector::zeros(3)).with_power_cap(10.0);
+    let other = Arm::new("a1", well_conditioned_jacobian(&mut rng, 3, 3), DVector::zeros(3)).with_power_cap(10.0);
     let p = Problem::new(DVector::from_vec(vec![1.0, 2.0, 3.0]), vec![bad, other]).unwrap();
     for m in [Method::Balanced, Method::Dual] {
         let d = solve(&p, m);
@@ -267,7 +241,7 @@ fn zero_caps() {
         assert!(d.wrenches.iter().all(|x| x.is_finite()));
     }
     // Every arm capped at zero and a load to carry: infeasible at any scale.
-    let arms = (0..3).map(|k| Arm::new(format!("a{k}"), jacobian(&mut rng, 3, 3), DVector::zeros(3)).with_power_cap(0.0)).collect();
+    let arms = (0..3).map(|k| Arm::new(format!("a{k}"), well_conditioned_jacobian(&mut rng, 3, 3), DVector::zeros(3)).with_power_cap(0.0)).collect();
     let p = Problem::new(DVector::from_vec(vec![1.0, 0.0, 0.0]), arms).unwrap();
     let d = solve(&p, Method::Balanced);
     assert_eq!((d.status, d.cap_scale_needed), (Status::Infeasible, None));
@@ -283,7 +257,7 @@ fn no_caps_and_no_load() {
     assert!((d.wrenches.clone() - solve(&p, Method::Unconstrained).wrenches).norm() < 1e-12);
     assert!(d.notes.iter().any(|n| n.contains("no arm is capped")));
     // Zero bias and zero wrench: nothing to carry, s* = 0.
-    let arms = (0..3).map(|k| Arm::new(format!("a{k}"), jacobian(&mut rng, 6, 6), DVector::zeros(6)).with_power_cap(1.0)).collect();
+    let arms = (0..3).map(|k| Arm::new(format!("a{k}"), well_conditioned_jacobian(&mut rng, 6, 6), DVector::zeros(6)).with_power_cap(1.0)).collect();
     let p = Problem::new(DVector::zeros(6), arms).unwrap();
     let d = solve(&p, Method::Balanced);
     assert_eq!((d.status, d.cap_scale_needed), (Status::Optimal, Some(0.0)));

@@ -3,15 +3,11 @@
 
 mod common;
 
-use coload::distributor::{Arm, Method, Problem, Settings, Status, distribute};
-use common::{a_matrix, kkt_oracle, random_jacobian, random_problem, rel, rng};
+use coload::distributor::{Arm, Method, Problem, Status};
+use common::{solve, a_matrix, kkt_oracle, random_jacobian, random_problem, rel, rng};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use rand::RngExt;
-
-fn solve(p: &Problem, m: Method) -> coload::distributor::Distribution {
-    distribute(p, m, &Settings::default()).unwrap()
-}
 
 #[test]
 fn identical_arms_share_equally() {

@@ -4,37 +4,20 @@
 //! original variables (`tau_k = C_k + J_k^T F_k`, `A_k = J_k W_k J_k^T` rebuilt here), weak and
 //! strong duality through a dense weighted least-squares solve, and hand-computed optima.
 
-use coload::distributor::{Arm, Distribution, Method, Problem, Settings, Status, distribute};
+mod common;
+
+use coload::distributor::{Arm, Distribution, Method, Problem, Status};
+use common::{power, solve, torque, weight_matrix, well_conditioned_jacobian};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn solve(p: &Problem, m: Method) -> Distribution {
-    distribute(p, m, &Settings::default()).unwrap()
-}
-
-/// A random well-conditioned m x n Jacobian: entries in [-1, 1] plus 2 on the diagonal,
-/// redrawn until its condition number is below 30 (the reduction (23)-(27) works with
-/// `A = J W J^T`, whose condition is the square of J's).
-fn jacobian(rng: &mut ChaCha8Rng, m: usize, n: usize) -> DMatrix<f64> {
-    loop {
-        let mut j = DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0));
-        for i in 0..m {
-            j[(i, i)] += 2.0;
-        }
-        let sv = j.clone().svd(false, false).singular_values;
-        if sv.max() < 30.0 * sv.min() {
-            return j;
-        }
-    }
-}
-
 /// Random team: N arms, m x n Jacobians, biases, optional random weights.
 fn random_arms(rng: &mut ChaCha8Rng, n_arms: usize, m: usize, n: usize, weights: bool) -> (DVector<f64>, Vec<Arm>) {
     let arms = (0..n_arms)
         .map(|k| {
-            let mut a = Arm::new(format!("a{k}"), jacobian(rng, m, n), DVector::from_fn(n, |_, _| rng.random_range(-3.0..3.0)));
+            let mut a = Arm::new(format!("a{k}"), well_conditioned_jacobian(rng, m, n), DVector::from_fn(n, |_, _| rng.random_range(-3.0..3.0)));
             if weights {
                 a = a.with_weight(DVector::from_fn(n, |_, _| rng.random_range(0.5..2.0)));
             }
@@ -60,19 +43,6 @@ fn with_caps(w: &DVector<f64>, arms: &[Arm], frac: &[Option<f64>]) -> Problem {
     Problem::new(w.clone(), arms).unwrap()
 }
 
-fn weight(arm: &Arm) -> DMatrix<f64> {
-    DMatrix::from_diagonal(&DVector::from_fn(arm.joints(), |j, _| arm.weight_of(j)))
-}
-
-fn torque(arm: &Arm, f: &DVector<f64>) -> DVector<f64> {
-    &arm.bias + arm.jacobian.transpose() * f
-}
-
-fn power(arm: &Arm, f: &DVector<f64>) -> f64 {
-    let t = torque(arm, f);
-    (t.transpose() * weight(arm) * &t)[0]
-}
-
 /// Dense oracle: `min sum_k u_k P_k(F_k)` s.t. `sum_k F_k = w`, as one (N m + m) KKT system
 /// `2 u_k J W J^T F_k + 2 u_k J W C_k + nu = 0`, `sum F_k = w` (no change of variables).
 fn weighted_min(p: &Problem, u: &[f64]) -> Vec<DVector<f64>> {
@@ -80,7 +50,7 @@ fn weighted_min(p: &Problem, u: &[f64]) -> Vec<DVector<f64>> {
     let mut k = DMatrix::zeros(n * m + m, n * m + m);
     let mut rhs = DVector::zeros(n * m + m);
     for (i, arm) in p.arms().iter().enumerate() {
-        let jw = &arm.jacobian * weight(arm) * (2.0 * u[i]);
+        let jw = &arm.jacobian * weight_matrix(arm) * (2.0 * u[i]);
         k.view_mut((i * m, i * m), (m, m)).copy_from(&(&jw * arm.jacobian.transpose()));
         k.view_mut((i * m, n * m), (m, m)).copy_from(&DMatrix::identity(m, m));
         k.view_mut((n * m, i * m), (m, m)).copy_from(&DMatrix::identity(m, m));
@@ -127,7 +97,7 @@ fn check_kkt(p: &Problem, d: &Distribution, skip: &[usize]) {
             continue;
         }
         // Stationarity: 2 (1 + lambda_k) J_k W_k tau_k + nu = 0, the same nu for every arm.
-        let v = &arm.jacobian * weight(arm) * torque(arm, &f[k]) * (2.0 * (1.0 + lam[k]));
+        let v = &arm.jacobian * weight_matrix(arm) * torque(arm, &f[k]) * (2.0 * (1.0 + lam[k]));
         let nu = DVector::from_column_slice(&d.multipliers.equality);
         assert!((&v + &nu).norm() <= 1e-8 * nu.norm().max(1e-12), "stationarity arm {k}: {v} vs {nu}");
         match &v_ref {
@@ -145,7 +115,7 @@ fn check_kkt(p: &Problem, d: &Distribution, skip: &[usize]) {
 
 /// Independent residual `r_k = min_F P_k(F)` = power of the part of `C_k` off `range(J^T)`.
 fn residual(arm: &Arm) -> f64 {
-    let w = weight(arm);
+    let w = weight_matrix(arm);
     let a = &arm.jacobian * &w * arm.jacobian.transpose();
     let b = &arm.jacobian * &w * &arm.bias;
     let o = a.lu().solve(&b).unwrap();
@@ -175,7 +145,7 @@ fn identical_arms_with_one_binding_cap() {
     // Zero bias, so f_k = F_k. Arm 0 capped at c < w^T A w / N^2: F_0 = t w, t = sqrt(c / w^T A w),
     // the others share (1 - t) w; stationarity (1 + lambda_0) A F_0 = A F_1 gives lambda_0.
     let mut rng = ChaCha8Rng::seed_from_u64(2);
-    let j = jacobian(&mut rng, 6, 6);
+    let j = well_conditioned_jacobian(&mut rng, 6, 6);
     let w = DVector::from_vec(vec![3.0, -1.0, 20.0, 0.4, -0.3, 0.2]);
     let waw = (w.transpose() * &j * j.transpose() * &w)[0];
     let n = 4;
@@ -270,7 +240,7 @@ fn identical_arms_infeasible_scale() {
     // N identical arms, zero bias, equal caps P: the balanced split is w / N, so
     // s* = (w^T A w / N^2) / P = P_min / (N P) with P_min = w^T A w / N (29).
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let j = jacobian(&mut rng, 3, 3);
+    let j = well_conditioned_jacobian(&mut rng, 3, 3);
     let w = DVector::from_vec(vec![2.0, -5.0, 1.0]);
     let n = 3;
     let p_min = (w.transpose() * &j * j.transpose() * &w)[0] / n as f64;
@@ -334,11 +304,11 @@ fn residual_above_cap_is_infeasible_with_the_residual_ratio() {
     // wrench helps; with an uncapped partner s* = r_0 / cap exactly.
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut j = DMatrix::zeros(3, 4);
-    j.view_mut((0, 0), (3, 3)).copy_from(&jacobian(&mut rng, 3, 3));
+    j.view_mut((0, 0), (3, 3)).copy_from(&well_conditioned_jacobian(&mut rng, 3, 3));
     let c = DVector::from_vec(vec![0.0, 0.0, 0.0, 2.0]);
     let a0 = Arm::new("a0", j, c).with_power_cap(3.0);
     assert!((residual(&a0) - 4.0).abs() < 1e-12);
-    let a1 = Arm::new("a1", jacobian(&mut rng, 3, 3), DVector::from_vec(vec![1.0, 0.0, -1.0]));
+    let a1 = Arm::new("a1", well_conditioned_jacobian(&mut rng, 3, 3), DVector::from_vec(vec![1.0, 0.0, -1.0]));
     let p = Problem::new(DVector::from_vec(vec![1.0, 2.0, 3.0]), vec![a0, a1]).unwrap();
     let d = solve(&p, Method::Dual);
     assert_eq!(d.status, Status::Infeasible);

@@ -1,7 +1,7 @@
 //! Shared fixtures for the integration tests: seeded random problems and independent oracles.
 #![allow(dead_code)]
 
-use coload::distributor::{Arm, Problem};
+use coload::distributor::{Arm, Distribution, Method, Problem, Settings, distribute};
 use nalgebra::{DMatrix, DVector};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -35,11 +35,46 @@ pub fn random_problem(seed: u64, n_arms: usize, m: usize, n: usize) -> Problem {
     Problem::new(w, arms).unwrap()
 }
 
+/// Solve with the default settings (which are valid, so this cannot fail on input).
+pub fn solve(p: &Problem, m: Method) -> Distribution {
+    distribute(p, m, &Settings::default()).unwrap()
+}
+
+/// A random well-conditioned m x n Jacobian: entries in [-1, 1] plus 2 on the diagonal,
+/// redrawn until its condition number is below 30 (the reduction (23)-(27) works with
+/// `A = J W J^T`, whose condition is the square of J's).
+pub fn well_conditioned_jacobian(rng: &mut ChaCha8Rng, m: usize, n: usize) -> DMatrix<f64> {
+    loop {
+        let mut j = DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0));
+        for i in 0..m {
+            j[(i, i)] += 2.0;
+        }
+        let sv = j.clone().svd(false, false).singular_values;
+        if sv.max() < 30.0 * sv.min() {
+            return j;
+        }
+    }
+}
+
+/// `W_k = diag(weights)` (n_k x n_k; identity without weights).
+pub fn weight_matrix(arm: &Arm) -> DMatrix<f64> {
+    DMatrix::from_diagonal(&DVector::from_fn(arm.joints(), |j, _| arm.weight_of(j)))
+}
+
+/// `tau_k = C_k + J_k^T F_k` (21).
+pub fn torque(arm: &Arm, f: &DVector<f64>) -> DVector<f64> {
+    &arm.bias + arm.jacobian.transpose() * f
+}
+
+/// Arm power `tau^T W tau` for the grasp wrench `f`, in the original variables.
+pub fn power(arm: &Arm, f: &DVector<f64>) -> f64 {
+    let t = torque(arm, f);
+    (t.transpose() * weight_matrix(arm) * &t)[0]
+}
+
 /// `A_k = J_k W_k J_k^T`, computed directly.
 pub fn a_matrix(arm: &Arm) -> DMatrix<f64> {
-    let n = arm.joints();
-    let w = DMatrix::from_diagonal(&DVector::from_fn(n, |j, _| arm.weight_of(j)));
-    &arm.jacobian * w * arm.jacobian.transpose()
+    &arm.jacobian * weight_matrix(arm) * arm.jacobian.transpose()
 }
 
 /// Independent oracle for the uncapped problem: solve the KKT system of
