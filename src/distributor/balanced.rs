@@ -196,8 +196,9 @@ where
         self.out.phi = 0.0;
         self.out.lower = rho;
         if !pinned.is_empty() && !r_alpha_zero(self.r) {
+            let pinned = self.r.arm_list(pinned);
             self.out.notes.push(format!(
-                "arms {pinned:?} carry f_k = 0 at their residual ratio r_k / P_k,max = {rho:.9}, which \
+                "arms [{pinned}] carry f_k = 0 at their residual ratio r_k / P_k,max = {rho:.9}, which \
                  no distribution lowers; the other arms are balanced among themselves \
                  (lexicographic min-max)"
             ));
@@ -469,12 +470,13 @@ where
     let mut out = ctx.out;
     out.scale = if s.is_finite() { s } else { f64::INFINITY };
     if !zeros.is_empty() {
-        out.notes.push(format!("arms {zeros:?} have a zero cap: they carry f_k = 0 (their mu is unbounded, reported 0)"));
+        out.notes.push(format!("arms [{}] have a zero cap: they carry f_k = 0 (their mu is unbounded, reported 0)", r.arm_list(&zeros)));
     }
     if !impossible.is_empty() {
         out.scale = f64::INFINITY;
+        let impossible = r.arm_list(&impossible);
         out.notes.push(format!(
-            "arms {impossible:?} have a zero cap but uncancellable bias power r_k > 0: no cap scale \
+            "arms [{impossible}] have a zero cap but uncancellable bias power r_k > 0: no cap scale \
              suffices (s* infinite); they carry f_k = 0, the other arms are balanced"
         ));
     }

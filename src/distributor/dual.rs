@@ -612,8 +612,9 @@ where
     out.equality_multiplier = Some(&ev.z * -2.0); // nu = -2 z
     if any_pinned {
         let pinned: Vec<usize> = (0..n).filter(|&k| is_pinned(k)).collect();
+        let pinned = r.arm_list(&pinned);
         out.notes.push(format!(
-            "arms {pinned:?} have a zero effective cap: they carry f_k = 0 and their multiplier \
+            "arms [{pinned}] have a zero effective cap: they carry f_k = 0 and their multiplier \
              is unbounded (reported as 0); stationarity holds among the other arms"
         ));
     }

@@ -242,10 +242,7 @@ fn run<D: DimName>(
     match method {
         Method::Unconstrained => closed_form::unconstrained_into(reduced, sol),
         Method::Equal => closed_form::equal_into(reduced, problem.object_wrench().as_slice(), sol),
-        Method::Paper => {
-            *sol = paper_active_set::paper(reduced, settings);
-            name_arms(&mut sol.notes, problem.names());
-        }
+        Method::Paper => *sol = paper_active_set::paper(reduced, settings),
         Method::Dual => *sol = dual::dual_with(reduced, settings, phi),
         Method::Socp => *sol = conic::socp(problem, reduced, settings),
         Method::Balanced => *sol = balanced::balanced_with(reduced, settings, phi),
@@ -286,15 +283,4 @@ fn run<D: DimName>(
         sol.cap_multipliers.resize(problem.n_arms(), 0.0);
     }
     solution::finish_into(problem, reduced, method, sol, settings.internal_length, out)
-}
-
-/// Replace the solver's arm indices `#k` in notes by the arm names (descending k, so that
-/// `#12` is not read as `#1`).
-fn name_arms(notes: &mut [String], names: &[String]) {
-    for note in notes.iter_mut().filter(|n| n.contains('#')) {
-        for k in (0..names.len()).rev() {
-            *note = note.replace(&format!("#{k}"), &names[k]);
-        }
-        *note = note.replace("(arm indices, ", "(");
-    }
 }

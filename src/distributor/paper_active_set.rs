@@ -201,7 +201,7 @@ where
                 None => rootless += 1,
                 Some(root) => {
                     if accept(r, &root.point, &s, &scale, tol, lambda_tol) {
-                        return finish(out, &ns, root, &s, k, subsets, newton_steps, tol);
+                        return finish(out, &ns, root, &r.arm_list(&s), k, subsets, newton_steps, tol);
                     }
                 }
             }
@@ -254,7 +254,7 @@ fn finish<D: DimName>(
     mut out: ReducedSolution<D>,
     ns: &NullSpace,
     root: Root,
-    s: &[usize],
+    subset: &str,
     k: usize,
     subsets: usize,
     newton_steps: usize,
@@ -269,11 +269,9 @@ where
     out.f = (0..ns.n).map(|k| OVector::<f64, D>::from_iterator(p.f.rows(k * m, m).iter().copied())).collect();
     out.cap_multipliers = p.lambda.iter().map(|l| l.max(0.0)).collect();
     out.iterations = subsets + newton_steps;
-    let names: Vec<String> = s.iter().map(|i| format!("#{i}")).collect();
     out.notes.push(format!(
-        "paper: accepted subset {{{}}} (arm indices, k = {k}) after {subsets} subsets and \
-         {newton_steps} Newton steps",
-        names.join(", ")
+        "paper: accepted subset {{{subset}}} (k = {k}) after {subsets} subsets and \
+         {newton_steps} Newton steps"
     ));
     if root.residual > tol {
         out.notes.push(format!(

@@ -13,6 +13,8 @@
 //! `sum F_k = w_obj` (22) becomes `sum f_k = alpha`, `alpha = w_obj + sum_k o_k` (26), and a
 //! cap `P_k <= P_k,max` becomes `f_k^T A_k f_k <= P_k,max - r_k` (39).
 
+use std::sync::Arc;
+
 use nalgebra::{DefaultAllocator, DimName, OMatrix, OVector, allocator::Allocator};
 
 use super::spd;
@@ -51,6 +53,9 @@ where
     pub alpha: OVector<f64, D>,
     /// Estimated condition number of each `J_k W_k^{1/2}`.
     pub condition: Vec<f64>,
+    /// The arm names of the problem last built (shared with it; `None` before the first
+    /// build), for messages: see [`Reduced::arm_list`].
+    pub names: Option<Arc<[String]>>,
 }
 
 impl<D: DimName> Reduced<D>
@@ -68,6 +73,7 @@ where
             cap: Vec::new(),
             alpha: OVector::<f64, D>::zeros(),
             condition: Vec::new(),
+            names: None,
         }
     }
 
@@ -108,6 +114,7 @@ where
         let m = D::DIM;
         assert_eq!(problem.m(), m, "Reduced<D> built with the wrong task dimension");
         let n_arms = problem.n_arms();
+        self.names = Some(problem.names().clone()); // a reference count, no allocation
         // Buffers only grow (once per larger N): later rebuilds reuse them.
         let zero_m = OMatrix::<f64, D, D>::zeros();
         for v in [&mut self.a, &mut self.a_inv, &mut self.a_chol] {
@@ -189,6 +196,15 @@ where
         self.cap.clear();
         self.condition.clear();
         self.alpha.fill(0.0);
+    }
+
+    /// The arms `ks` by name, for messages: `a0, a2` (indices `#k` before the first build).
+    pub fn arm_list(&self, ks: &[usize]) -> String {
+        let name = |k: usize| match &self.names {
+            Some(n) if k < n.len() => n[k].clone(),
+            _ => format!("#{k}"),
+        };
+        ks.iter().map(|&k| name(k)).collect::<Vec<_>>().join(", ")
     }
 
     /// Number of arms.
