@@ -13,13 +13,15 @@ fn shipped(file: &str) -> String {
 
 /// Write `xml` to a temporary file named `name` and load it.
 fn load_text(name: &str, xml: &str) -> (String, SceneError) {
-    let dir = std::env::temp_dir().join(format!("coload_scene_errors_{}", std::process::id()));
+    // One folder per call: tests run in parallel, and a folder shared between them could be
+    // removed by one test between another's create_dir_all and write.
+    let dir = std::env::temp_dir().join(format!("coload_scene_errors_{}_{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::write(&path, xml).unwrap();
     let err = Scene::load(&path).expect_err("must fail");
     std::fs::remove_file(&path).ok();
-    std::fs::remove_dir(&dir).ok(); // succeeds once the last test's file is gone
+    std::fs::remove_dir(&dir).ok();
     (path.display().to_string(), err)
 }
 
