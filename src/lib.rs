@@ -5,9 +5,13 @@
 //! world frame, at the object reference point `O`. SI units.
 //!
 //! - [`distributor`]: the load-distribution mathematics (no MuJoCo).
+//! - [`experiment`]: experiment files, trajectories and object feedback (no MuJoCo).
+//! - [`record`]: MCAP recording for Foxglove (no MuJoCo).
 //! - `sim` (feature `sim`): the only code that touches MuJoCo.
 
 pub mod distributor;
+pub mod experiment;
+pub mod record;
 pub mod report;
 pub mod robot;
 

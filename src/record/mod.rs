@@ -1,0 +1,1 @@
+//! Recording runs to MCAP files for Foxglove (no MuJoCo calls here).
