@@ -3,7 +3,8 @@
 //! Exit status: 0 success (`optimal`); 1 `validate` found the native model and MuJoCo
 //! disagreeing (the quantities are named on stderr); 2 bad input (message on stderr names the file and
 //! field); 3 a valid answer that no distribution exists (`infeasible`, `singular`); 4 the
-//! solver stopped at its iteration limit.
+//! solver stopped at its iteration limit. `run`: 0 `completed`, 5 `diverged`, 6 `failed`,
+//! 130 `interrupted` (Ctrl-C); the summary is written in every case.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -75,6 +76,28 @@ enum Command {
         /// Output format.
         #[arg(long, short, value_enum, default_value = "json")]
         format: Format,
+    },
+    /// Run an experiment: MuJoCo steps the scene while the distributor supplies the torques.
+    /// Writes DIR/summary.json (and DIR/run.mcap) and prints the summary.
+    #[cfg(feature = "sim")]
+    Run {
+        /// Experiment file (YAML, see experiments/README.md).
+        experiment: PathBuf,
+        /// Output folder (default: the experiment's `record.out`, else runs/<name>).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Override the experiment's duration (s), e.g. for a quick check.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Override the experiment's distributor method.
+        #[arg(long, short, value_parser = parse_method)]
+        method: Option<Method>,
+        /// Output format of the printed summary.
+        #[arg(long, short, value_enum, default_value = "table")]
+        format: Format,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Print the versions of coload and of the MuJoCo library it runs with.
     Version,
@@ -163,6 +186,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Ok(ExitCode::from(1))
             }
         }
+        #[cfg(feature = "sim")]
+        Command::Run { experiment, out, duration, method, format, quiet } => run_experiment(&experiment, out, duration, method, format, quiet),
         Command::Version => {
             println!("coload {}", env!("CARGO_PKG_VERSION"));
             #[cfg(feature = "sim")]
@@ -176,4 +201,76 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+#[cfg(feature = "sim")]
+fn run_experiment(
+    file: &std::path::Path,
+    out: Option<PathBuf>,
+    duration: Option<f64>,
+    method: Option<Method>,
+    format: Format,
+    quiet: bool,
+) -> anyhow::Result<ExitCode> {
+    use std::io::IsTerminal;
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    use coload::experiment::Experiment;
+    use coload::report::summary::{RunStatus, render_table};
+    use coload::sim::run::{RunOptions, run};
+    use coload::sim::run_setup::plan;
+
+    let mut exp = Experiment::load(file)?;
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            anyhow::bail!("--duration {d}: must be a number of seconds greater than zero");
+        }
+        exp.spec.duration = d;
+    }
+    if let Some(m) = method {
+        exp.spec.distributor.method = m;
+    }
+    let plan = plan(exp, out.as_deref())?;
+    std::fs::create_dir_all(&plan.out_dir)
+        .with_context(|| format!("{}: cannot create the output folder", plan.out_dir.display()))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C while finishing falls through to the default (the handler stays set,
+        // so the run still ends cleanly at the next step).
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    }
+    let show = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+    let bar = show.then(|| {
+        let b = indicatif::ProgressBar::new(plan.steps as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps  {elapsed} (eta {eta})")
+                .expect("static template")
+                .progress_chars("=> "),
+        );
+        b.set_message(plan.experiment.spec.name.clone());
+        b
+    });
+    let progress: Option<Box<dyn FnMut(usize, usize)>> = bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize)>);
+    let summary = run(&plan, None, RunOptions { stop: Some(stop), progress })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let path = plan.out_dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary)?;
+    std::fs::write(&path, json + "\n").with_context(|| format!("{}: cannot write the summary", path.display()))?;
+    match format {
+        Format::Json => println!("{}", serde_json::to_string_pretty(&summary)?),
+        Format::Table => {
+            print!("{}", render_table(&summary));
+            println!("wrote {}", path.display());
+        }
+    }
+    Ok(ExitCode::from(match summary.status {
+        RunStatus::Completed => 0,
+        RunStatus::Diverged => 5,
+        RunStatus::Failed => 6,
+        RunStatus::Interrupted => 130,
+    }))
 }

@@ -1,3 +1,18 @@
 //! Experiments: what one run does (scene, object, arms, trajectory, method, control, recording),
 //! read from YAML, and the pure parts of the control loop (trajectories, object feedback).
 //! Nothing here calls MuJoCo; `sim/run.rs` executes an experiment.
+//!
+//! - [`spec`]: the YAML schema (every key documented in `experiments/README.md`).
+//! - [`load`]: reading a file and the checks that need no scene; errors with line and column.
+//! - [`locate`]: line and column of a key path, for errors found after parsing.
+//! - [`trajectory`]: object reference trajectories (hold, waypoints, circle, Lissajous),
+//!   analytic pose, twist, acceleration.
+//! - [`control`]: object-level SE(3) feedback and each arm's joint acceleration.
+
+pub mod control;
+pub mod load;
+pub mod locate;
+pub mod spec;
+pub mod trajectory;
+
+pub use load::{Experiment, ExperimentError};

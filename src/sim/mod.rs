@@ -5,8 +5,11 @@
 //! (`[linear; angular]`, world frame at the object reference point) in `bridge.rs` only.
 
 pub mod bridge;
+pub mod controller;
 pub mod native;
 pub mod oracle;
+pub mod run;
+pub mod run_setup;
 pub mod scene;
 pub mod scene_gen;
 pub mod validate;

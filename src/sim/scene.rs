@@ -235,6 +235,11 @@ impl Scene {
         &self.model
     }
 
+    /// Set the integration step (s, > 0; the caller validates it).
+    pub fn set_timestep(&mut self, dt: f64) {
+        self.model.opt_mut().timestep = dt;
+    }
+
     /// The resolved naming convention.
     pub fn layout(&self) -> &Layout {
         &self.layout

@@ -1,0 +1,329 @@
+//! The experiment file (`experiments/*.yaml`): one run, as the user writes it. Every key is
+//! documented in `experiments/README.md`; this module is the schema (serde, unknown keys are
+//! errors that list the valid ones) and the checks that need no scene. The checks against
+//! the scene (arm names, joint counts) are in `sim/run_setup.rs`.
+//!
+//! Units: seconds, metres, radians unless a key ends in `_deg` or `_hz`; power caps in the
+//! units of `tau^T W tau` ((N m)^2 with unit weights, see `distributor::problem`).
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::{Deserialize, Serialize};
+
+use super::trajectory::TrajectorySpec;
+use crate::distributor::{Method, Settings};
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentSpec {
+    /// Run name: the default output folder is `runs/<name>`.
+    pub name: String,
+    /// Free text for reports.
+    #[serde(default)]
+    pub description: String,
+    /// The MJCF scene, relative to the experiment file's folder.
+    pub scene: String,
+    /// Simulated time (s), > 0.
+    pub duration: f64,
+    /// Integration step (s); default the scene's `opt.timestep`.
+    #[serde(default)]
+    pub timestep: Option<f64>,
+    /// Seed of everything random in the run (recorded in the summary). Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    /// What the controller believes about the object.
+    #[serde(default)]
+    pub object: ObjectSpec,
+    /// Per-arm settings, keyed by arm name (`a0`, `a1`, ...); the key `all` applies to every
+    /// arm, and a named arm's keys override it.
+    #[serde(default)]
+    pub arms: BTreeMap<String, ArmSettings>,
+    /// The desired motion of the object; default `hold`.
+    #[serde(default)]
+    pub trajectory: Option<TrajectorySpec>,
+    /// The load distributor.
+    #[serde(default)]
+    pub distributor: DistributorSpec,
+    /// The controller.
+    #[serde(default)]
+    pub control: ControlSpec,
+    /// Measurement and recording.
+    #[serde(default)]
+    pub record: RecordSpec,
+}
+
+/// The object as the controller believes it to be (`None`: the scene model's value).
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// Name of the object body; default `object` (the only one the scenes use).
+    #[serde(default)]
+    pub body: Option<String>,
+    /// Mass (kg), > 0.
+    #[serde(default)]
+    pub mass: Option<f64>,
+    /// Centre of mass in the body frame (m).
+    #[serde(default)]
+    pub com: Option<[f64; 3]>,
+    /// Inertia about the centre of mass in the body frame (kg m^2):
+    /// `[ixx, iyy, izz, ixy, ixz, iyz]`, positive definite.
+    #[serde(default)]
+    pub inertia: Option<[f64; 6]>,
+}
+
+/// A number for every joint, or one list of n_k numbers.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum PerJoint {
+    /// The same value for every joint.
+    All(f64),
+    /// One value per joint, in joint order.
+    Each(Vec<f64>),
+}
+
+impl PerJoint {
+    /// The values for an arm with `n` joints, or `None` when a list has the wrong length.
+    pub fn expand(&self, n: usize) -> Option<Vec<f64>> {
+        match self {
+            PerJoint::All(v) => Some(vec![*v; n]),
+            PerJoint::Each(v) if v.len() == n => Some(v.clone()),
+            PerJoint::Each(_) => None,
+        }
+    }
+
+    /// Every value.
+    pub fn values(&self) -> &[f64] {
+        match self {
+            PerJoint::All(v) => std::slice::from_ref(v),
+            PerJoint::Each(v) => v,
+        }
+    }
+}
+
+/// One arm's (or `all` arms') settings.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmSettings {
+    /// `P_k,max` (>= 0): cap on `tau^T W tau`.
+    #[serde(default)]
+    pub power_cap: Option<f64>,
+    /// Symmetric torque limits (N m or N, > 0), one for all joints or one per joint.
+    #[serde(default)]
+    pub torque_limit: Option<PerJoint>,
+    /// Joint weights `w_k` (> 0) of `W_k = diag(w_k)`, one for all joints or one per joint.
+    #[serde(default)]
+    pub weight: Option<PerJoint>,
+}
+
+impl ArmSettings {
+    /// `self` over `base`: a key set here wins.
+    pub fn over(&self, base: &ArmSettings) -> ArmSettings {
+        ArmSettings {
+            power_cap: self.power_cap.or(base.power_cap),
+            torque_limit: self.torque_limit.clone().or_else(|| base.torque_limit.clone()),
+            weight: self.weight.clone().or_else(|| base.weight.clone()),
+        }
+    }
+}
+
+/// What to do on a step whose caps no distribution can meet.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InfeasiblePolicy {
+    /// Apply the balanced distribution (every arm at the same fraction `s*` of its cap, the
+    /// least overload possible), flag the step and go on. Default.
+    #[default]
+    Balanced,
+    /// Stop the run with status `failed` at that step.
+    Stop,
+}
+
+/// The load distributor.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DistributorSpec {
+    /// `unconstrained`, `paper`, `dual` (default), `socp`, `balanced` or `equal`.
+    #[serde(default = "default_method")]
+    pub method: Method,
+    /// Solver settings (`distributor::Settings`; every key optional).
+    #[serde(default)]
+    pub settings: Settings,
+    /// Policy for infeasible caps.
+    #[serde(default)]
+    pub on_infeasible: InfeasiblePolicy,
+}
+
+fn default_method() -> Method {
+    Method::Dual
+}
+
+impl Default for DistributorSpec {
+    fn default() -> Self {
+        DistributorSpec { method: default_method(), settings: Settings::default(), on_infeasible: InfeasiblePolicy::default() }
+    }
+}
+
+/// Which model gives the controller `J_k`, `Jdot_k qdot_k`, `C_k` and `w_obj`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelChoice {
+    /// The native model (`src/robot/`), built from the scene and the `object` beliefs. Default.
+    #[default]
+    Native,
+    /// MuJoCo's own `mj_jac`, `mj_jacDot` and `mj_inverse` (equality constraints off), for
+    /// comparison; the `object` beliefs do not apply.
+    Mujoco,
+}
+
+/// PD gains of one part of the object-level feedback: `kp` (1/s^2) on the pose error and `kd`
+/// (1/s) on the twist error.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gains {
+    /// Stiffness per unit mass (1/s^2), >= 0.
+    pub kp: f64,
+    /// Damping per unit mass (1/s), >= 0.
+    pub kd: f64,
+}
+
+/// Object-level feedback: `none` (pure feed-forward) or PD gains for position and orientation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Feedback {
+    /// Pure feed-forward: the commanded acceleration is the trajectory's.
+    None,
+    /// PD on the SE(3) pose error (see `experiment::control`).
+    Pd {
+        /// Gains on the position error of `O`.
+        position: Gains,
+        /// Gains on the orientation error.
+        orientation: Gains,
+    },
+}
+
+impl Default for Feedback {
+    /// Critically damped with a 4 Hz natural frequency (kp = (2 pi 4)^2 = 632 1/s^2,
+    /// kd = 2 (2 pi 4) = 50.3 1/s), well below the welds' own dynamics (~80 Hz).
+    fn default() -> Self {
+        let w = 2.0 * std::f64::consts::PI * 4.0;
+        let g = Gains { kp: w * w, kd: 2.0 * w };
+        Feedback::Pd { position: g, orientation: g }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PdSpec {
+    position: Gains,
+    orientation: Gains,
+}
+
+impl<'de> Deserialize<'de> for Feedback {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Feedback;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("`none` or a map with `position: {kp, kd}` and `orientation: {kp, kd}`")
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<Feedback, E> {
+                match s {
+                    "none" => Ok(Feedback::None),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(s), &self)),
+                }
+            }
+            fn visit_unit<E: de::Error>(self) -> Result<Feedback, E> {
+                Ok(Feedback::None)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Feedback, A::Error> {
+                let pd = PdSpec::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(Feedback::Pd { position: pd.position, orientation: pd.orientation })
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// When a run counts as diverged.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DivergenceSpec {
+    /// Position error of `O` (m) past which the run stops as `diverged`. Default 0.1.
+    pub position_error_m: f64,
+    /// Orientation error (rad) past which the run stops as `diverged`. Default 0.5.
+    pub orientation_error_rad: f64,
+}
+
+impl Default for DivergenceSpec {
+    fn default() -> Self {
+        DivergenceSpec { position_error_m: 0.1, orientation_error_rad: 0.5 }
+    }
+}
+
+/// The controller.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSpec {
+    /// `native` (default) or `mujoco`.
+    #[serde(default)]
+    pub model: ModelChoice,
+    /// Object-level feedback; default PD at 4 Hz, critically damped.
+    #[serde(default)]
+    pub feedback: Feedback,
+    /// Damping (1/s) of self-motion for redundant arms (n_k > m): `qddot` gets
+    /// `-(I - J^+ J) d qdot`. Default 10. Ignored for non-redundant arms.
+    #[serde(default = "default_null_damping")]
+    pub null_space_damping: f64,
+    /// Divergence thresholds.
+    #[serde(default)]
+    pub divergence: DivergenceSpec,
+    /// Time (s, >= 0) the controller holds the start pose before the run, so that MuJoCo's
+    /// soft welds take up the static load (not recorded; the clock then restarts at 0).
+    /// Default 0.05.
+    #[serde(default = "default_settle")]
+    pub settle: f64,
+}
+
+fn default_settle() -> f64 {
+    0.05
+}
+
+fn default_null_damping() -> f64 {
+    10.0
+}
+
+impl Default for ControlSpec {
+    fn default() -> Self {
+        ControlSpec {
+            model: ModelChoice::default(),
+            feedback: Feedback::default(),
+            null_space_damping: default_null_damping(),
+            divergence: DivergenceSpec::default(),
+            settle: default_settle(),
+        }
+    }
+}
+
+/// Measurement and recording.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordSpec {
+    /// Rate (Hz of sim time) of the measurements against MuJoCo and of the recorded state.
+    /// Default 100.
+    pub rate_hz: f64,
+    /// Rate (Hz of sim time) of the 3D transforms for Foxglove. Default 60.
+    pub visual_rate_hz: f64,
+    /// Output folder, relative to the working directory; default `runs/<name>`.
+    /// `coload run --out DIR` overrides it.
+    pub out: Option<String>,
+    /// Write `run.mcap`. Default true.
+    pub mcap: bool,
+}
+
+impl Default for RecordSpec {
+    fn default() -> Self {
+        RecordSpec { rate_hz: 100.0, visual_rate_hz: 60.0, out: None, mcap: true }
+    }
+}

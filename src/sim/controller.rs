@@ -1,0 +1,253 @@
+//! The controller's side of one step: from the measured state and the commanded object
+//! acceleration to each arm's `qddot_k`, `J_k`, `C_k` and the object wrench `w_obj`, with the
+//! model the experiment chose (`native`: `src/robot/`; `mujoco`: the oracle), then the
+//! distribution problem (THEORY.md (21)-(22)). Reads MuJoCo's arrays, never writes them.
+//!
+//! Conventions: world frame at `O` (the object body's origin), twists `[linear; angular]`,
+//! wrenches `[force; moment]`; planar scenes keep the rows `[x, z, ry]`. `J_k` is the Jacobian
+//! of arm k's end-effector point coincident with `O`, so the rigid grasp gives
+//! `J_k qddot_k + Jdot_k qdot_k = [a_O; wdot]` (`experiment::control::joint_acceleration`).
+
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
+
+use super::bridge::{self, TaskSpace};
+use super::oracle::{Oracle, OracleError};
+use super::run_setup::ArmPlan;
+use super::scene::{Layout, ObjectJoints};
+use crate::distributor::{self, InputError, Problem};
+use crate::experiment::control::{SingularJacobian, joint_acceleration};
+use crate::experiment::spec::ModelChoice;
+use crate::robot::{self as rb, Pose, RigidMotion, RobotError};
+use super::native::NativeScene;
+
+/// Why the controller could not produce torques at a step.
+#[derive(Debug, thiserror::Error)]
+pub enum ControlError {
+    #[error("arm `{arm}`: the Jacobian at O is singular (pivot ratio {ratio:.2e})")]
+    Singular { arm: String, ratio: f64 },
+    #[error("native model: {0}")]
+    Robot(#[from] RobotError),
+    #[error("MuJoCo model: {0}")]
+    Oracle(#[from] OracleError),
+    #[error("distribution problem: {0}")]
+    Problem(#[from] InputError),
+}
+
+/// The object's measured pose and twist (world frame at `O`) from MuJoCo's state: the pose
+/// from `xpos`/`xquat` (valid after `mj_step1`), the twist from `qvel` (free joint: angular
+/// part rotated out of the body frame).
+pub fn object_state(lay: &Layout, xpos: &[[f64; 3]], xquat: &[[f64; 4]], qvel: &[f64]) -> (Pose, Vector6<f64>) {
+    let ob = lay.object.body;
+    let pose = Pose::from_pos_quat(xpos[ob], xquat[ob]);
+    let twist = match &lay.object.joints {
+        ObjectJoints::Free { dof_adr, .. } => bridge::free_qvel_to_twist(&qvel[*dof_adr..dof_adr + 6], &pose.rot),
+        ObjectJoints::Planar { dof_adr, .. } => Vector6::new(qvel[dof_adr[0]], 0.0, qvel[dof_adr[1]], 0.0, qvel[dof_adr[2]], 0.0),
+    };
+    (pose, twist)
+}
+
+/// Write the object's part of a MuJoCo `qacc` for the acceleration `[a_O; wdot]` (world).
+pub fn object_qacc(lay: &Layout, rot: &nalgebra::Matrix3<f64>, accel: &Vector6<f64>, qacc: &mut [f64]) {
+    match &lay.object.joints {
+        ObjectJoints::Free { dof_adr, .. } => qacc[*dof_adr..dof_adr + 6].copy_from_slice(&bridge::twist_to_free_qvel(accel, rot)),
+        ObjectJoints::Planar { dof_adr, .. } => {
+            qacc[dof_adr[0]] = accel[0];
+            qacc[dof_adr[1]] = accel[2];
+            qacc[dof_adr[2]] = accel[4];
+        }
+    }
+}
+
+/// Per-arm buffers, reused every step.
+#[derive(Debug, Clone)]
+pub struct ArmTerms {
+    /// Joint positions, velocities, accelerations (n_k).
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    /// `C_k` (n_k).
+    pub bias: Vec<f64>,
+    /// `J_k` (m x n_k).
+    pub jacobian: DMatrix<f64>,
+    /// Grasp point relative to `O` (3 or 2 entries), for the internal-wrench split.
+    pub grasp_point: Vec<f64>,
+    full: Matrix6xX<f64>,
+}
+
+/// The controller's model and buffers.
+pub struct Controller {
+    choice: ModelChoice,
+    native: NativeScene,
+    states: Vec<rb::ArmState>,
+    /// Per arm.
+    pub arms: Vec<ArmTerms>,
+    /// `w_obj` (m).
+    pub object_wrench: DVector<f64>,
+    null_damping: f64,
+}
+
+impl Controller {
+    /// A controller for the scene's arms.
+    pub fn new(choice: ModelChoice, native: NativeScene, lay: &Layout, null_damping: f64) -> Controller {
+        let m = lay.task.dim();
+        let gp = if m == 3 { 2 } else { 3 };
+        let states = native.arms.iter().map(rb::Arm::state).collect();
+        let arms = native
+            .arms
+            .iter()
+            .map(|a| {
+                let n = a.dof();
+                ArmTerms {
+                    q: vec![0.0; n],
+                    qd: vec![0.0; n],
+                    qdd: vec![0.0; n],
+                    bias: vec![0.0; n],
+                    jacobian: DMatrix::zeros(m, n),
+                    grasp_point: vec![0.0; gp],
+                    full: Matrix6xX::zeros(n),
+                }
+            })
+            .collect();
+        Controller { choice, native, states, arms, object_wrench: DVector::zeros(m), null_damping }
+    }
+
+    /// The native model in use.
+    pub fn native(&self) -> &NativeScene {
+        &self.native
+    }
+
+    /// Compute every arm's terms and `w_obj` at the state `(qpos, qvel)` for the commanded
+    /// object acceleration `accel` (world, at `O`); `pose`/`twist` are the object's measured
+    /// ones. With the MuJoCo model, `qacc` is scratch (nv) and `oracle` is evaluated twice.
+    ///
+    /// # Errors
+    /// [`ControlError`] naming the arm.
+    #[allow(clippy::too_many_arguments)]
+    pub fn compute(
+        &mut self,
+        lay: &Layout,
+        qpos: &[f64],
+        qvel: &[f64],
+        pose: &Pose,
+        twist: &Vector6<f64>,
+        accel: &Vector6<f64>,
+        oracle: &mut Oracle,
+        qacc: &mut [f64],
+    ) -> Result<(), ControlError> {
+        let rows = lay.task.rows();
+        let m = rows.len();
+        let o = pose.pos;
+        for (k, a) in lay.arms.iter().enumerate() {
+            let t = &mut self.arms[k];
+            for j in 0..a.n_joints() {
+                t.q[j] = qpos[a.qpos_adr[j]];
+                t.qd[j] = qvel[a.dof_adr[j]];
+            }
+        }
+        match self.choice {
+            ModelChoice::Native => self.native_terms(lay.task, rows, &o, accel)?,
+            ModelChoice::Mujoco => {
+                // Pass 1 at qacc = 0: J, Jdot qdot. Pass 2 at the commanded qacc: C_k, w_obj.
+                qacc.fill(0.0);
+                let snap = oracle.evaluate(qpos, qvel, qacc)?;
+                for (k, (a, st)) in lay.arms.iter().zip(&snap.arms).enumerate() {
+                    let t = &mut self.arms[k];
+                    t.jacobian.copy_from(&st.jacobian);
+                    let rhs: Vec<f64> = (0..m).map(|r| accel[rows[r]] - st.jdot_qdot[r]).collect();
+                    let jac = &t.jacobian;
+                    joint_acceleration(|r, c| jac[(r, c)], m, a.n_joints(), &rhs, &t.qd, self.null_damping, &mut t.qdd)
+                        .map_err(|SingularJacobian { pivot_ratio }| ControlError::Singular { arm: a.name.clone(), ratio: pivot_ratio })?;
+                    for j in 0..a.n_joints() {
+                        qacc[a.dof_adr[j]] = t.qdd[j];
+                    }
+                }
+                object_qacc(lay, &pose.rot, accel, qacc);
+                let snap = oracle.evaluate(qpos, qvel, qacc)?;
+                for (t, st) in self.arms.iter_mut().zip(&snap.arms) {
+                    t.bias.copy_from_slice(st.bias.as_slice());
+                }
+                self.object_wrench.copy_from(&snap.object_wrench);
+                // Grasp points from the native model's kinematics (only for the internal split).
+                for (k, arm) in self.native.arms.iter().enumerate() {
+                    arm.forward_kinematics(&self.arms[k].q, &mut self.states[k])?;
+                    let g = arm.grasp_pose(&self.states[k])?.pos - o;
+                    set_grasp(&mut self.arms[k].grasp_point, &g);
+                }
+            }
+        }
+        let _ = twist;
+        Ok(())
+    }
+
+    fn native_terms(&mut self, task: TaskSpace, rows: &[usize], o: &Vector3<f64>, accel: &Vector6<f64>) -> Result<(), ControlError> {
+        let m = rows.len();
+        let mut rhs = [0.0; 6];
+        for (k, arm) in self.native.arms.iter().enumerate() {
+            let st = &mut self.states[k];
+            let t = &mut self.arms[k];
+            let end = arm.end_link();
+            arm.forward_kinematics(&t.q, st)?;
+            arm.update_velocity(&t.qd, st)?;
+            arm.point_jacobian(st, end, o, &mut t.full)?;
+            let jdqd = arm.point_jdot_qdot(st, end, o)?;
+            for (r, &row) in rows.iter().enumerate() {
+                rhs[r] = accel[row] - jdqd[row];
+                for c in 0..arm.dof() {
+                    t.jacobian[(r, c)] = t.full[(row, c)];
+                }
+            }
+            let full = &t.full;
+            joint_acceleration(|r, c| full[(rows[r], c)], m, arm.dof(), &rhs[..m], &t.qd, self.null_damping, &mut t.qdd)
+                .map_err(|SingularJacobian { pivot_ratio }| ControlError::Singular { arm: arm.name().to_owned(), ratio: pivot_ratio })?;
+            arm.inverse_dynamics(st, &t.qd, &t.qdd, &mut t.bias)?;
+            let g = arm.grasp_pose(st)?.pos - o;
+            set_grasp(&mut t.grasp_point, &g);
+        }
+        let _ = task;
+        Ok(())
+    }
+
+    /// The object wrench from the native model (the MuJoCo model sets it in `compute`).
+    ///
+    /// # Errors
+    /// A non-finite motion.
+    pub fn native_object_wrench(&mut self, lay: &Layout, motion: &RigidMotion) -> Result<(), ControlError> {
+        if self.choice == ModelChoice::Native {
+            let w = self.native.object.wrench(motion, &self.native.gravity)?;
+            for (r, &row) in lay.task.rows().iter().enumerate() {
+                self.object_wrench[r] = w[row];
+            }
+        }
+        Ok(())
+    }
+
+    /// The distribution problem of this step.
+    ///
+    /// # Errors
+    /// [`InputError`] (a non-finite term), naming the arm and field.
+    pub fn problem(&self, plans: &[ArmPlan]) -> Result<Problem, InputError> {
+        let arms = self
+            .arms
+            .iter()
+            .zip(plans)
+            .map(|(t, p)| {
+                let mut a = distributor::Arm::new(p.name.clone(), t.jacobian.clone(), DVector::from_column_slice(&t.bias));
+                a.power_cap = p.power_cap;
+                a.torque_limit = p.torque_limit.as_ref().map(|v| DVector::from_column_slice(v));
+                a.weight = p.weight.as_ref().map(|v| DVector::from_column_slice(v));
+                a.grasp_point = Some(DVector::from_column_slice(&t.grasp_point));
+                a
+            })
+            .collect();
+        Problem::new(self.object_wrench.clone(), arms)
+    }
+}
+
+fn set_grasp(out: &mut [f64], g: &Vector3<f64>) {
+    if out.len() == 2 {
+        out[0] = g.x;
+        out[1] = g.z;
+    } else {
+        out.copy_from_slice(g.as_slice());
+    }
+}

@@ -1,0 +1,492 @@
+//! `coload run`: MuJoCo steps the scene while the distributor supplies every joint torque.
+//!
+//! Each step (`mj_step1`, the controller, `mj_step2`):
+//! 1. read the state: `qpos`, `qvel`, the object's pose and twist ([`controller::object_state`]);
+//! 2. the desired motion from the trajectory, and the commanded object acceleration from the
+//!    SE(3) feedback (`experiment::control`);
+//! 3. each arm's `qddot_k`, `J_k`, `C_k` and `w_obj` from the chosen model ([`Controller`]);
+//! 4. the distributor (the experiment's method); infeasible caps follow `on_infeasible`
+//!    (`balanced`: apply the balanced distribution the distributor returns and count the step;
+//!    `stop`: end with status `failed`);
+//! 5. `tau_k` to the actuators (`ctrl = tau / (gear gain)`, clamped to a limited control or
+//!    force range), then `mj_step2` integrates.
+//!
+//! At every recorded tick (`record.rate_hz`) the step is measured against MuJoCo: the
+//! controller's `J_k`, `C_k`, `w_obj` against the oracle at the same state and commanded
+//! acceleration; the planned `F_k` against the wrench each weld transmitted in that step. The
+//! run stops cleanly as `diverged` on a non-finite state, MuJoCo's bad-acceleration warning
+//! (auto-reset is disabled so the state is not silently wiped) or a tracking error past the
+//! thresholds; as `failed` when the controller cannot go on; as `interrupted` on Ctrl-C. In
+//! every case the summary (and the observer's files) are finished.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use mujoco_rs::mujoco_c::{mjtDisableBit, mjtWarning};
+use mujoco_rs::prelude::*;
+use nalgebra::{DVector, Vector6};
+
+use super::controller::{ControlError, Controller, object_qacc, object_state};
+use super::oracle::{Oracle, weld_wrenches};
+use super::run_setup::{RunPlan, SetupError};
+use crate::distributor::{Distribution, Distributor, Status};
+use crate::experiment::control::commanded_acceleration;
+use crate::experiment::spec::{InfeasiblePolicy, ModelChoice};
+use crate::report::summary::{Accumulators, ArmAccumulator, RunStatus, RunSummary, Total, worse};
+use crate::robot::{Pose, RigidMotion};
+
+/// One arm at a recorded tick.
+#[derive(Debug, Clone, Default)]
+pub struct ArmTick {
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    /// Torques sent (N m or N), before any actuator clamping.
+    pub tau: Vec<f64>,
+    /// `tau^T W tau`.
+    pub power: f64,
+    pub power_cap: Option<f64>,
+    /// `power / power_cap`.
+    pub utilisation: Option<f64>,
+    /// Planned `F_k` (m) and the wrench the weld transmitted (m), at `O`, world frame.
+    pub planned: Vec<f64>,
+    pub transmitted: Vec<f64>,
+    /// Controller's `C_k` against MuJoCo's, entrywise relative (see `report::summary`).
+    pub bias_rel_error: f64,
+    pub jacobian_rel_error: f64,
+}
+
+/// What an [`Observer`] sees at a recorded tick. State at the start of the step.
+#[derive(Debug)]
+pub struct Tick<'a> {
+    pub step: usize,
+    /// Sim time (s).
+    pub time: f64,
+    pub qpos: &'a [f64],
+    pub qvel: &'a [f64],
+    /// MuJoCo's acceleration in this step.
+    pub qacc: &'a [f64],
+    pub ctrl: &'a [f64],
+    pub arms: &'a [ArmTick],
+    pub distribution: &'a Distribution,
+    pub desired: &'a RigidMotion,
+    pub pose: &'a Pose,
+    pub twist: &'a Vector6<f64>,
+    /// Commanded object acceleration (world, at `O`).
+    pub accel: &'a Vector6<f64>,
+    /// `[p_d - p; log(R_d R^T)]`.
+    pub pose_error: &'a Vector6<f64>,
+    /// Stacked planned-vs-transmitted relative error.
+    pub wrench_rel_error: f64,
+    /// Controller's `w_obj` against MuJoCo's.
+    pub object_wrench_rel_error: f64,
+    /// The MuJoCo data after the step (kinematics at the step's start state).
+    pub data: &'a MjData<Box<MjModel>>,
+}
+
+/// Error type of observers.
+pub type ObserverError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Receives the run as it happens (the MCAP recorder is one).
+pub trait Observer {
+    /// Before the first step.
+    fn start(&mut self, plan: &RunPlan, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError>;
+    /// At every recorded tick.
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError>;
+    /// At the visual rate: `data` holds the kinematics of time `time`.
+    fn visual(&mut self, time: f64, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError>;
+    /// After the last step (also after a failure); returns the files written.
+    fn finish(&mut self, summary: &RunSummary) -> Result<Vec<String>, ObserverError>;
+}
+
+/// Options of [`run`] that are not in the experiment.
+#[derive(Default)]
+pub struct RunOptions {
+    /// Set by a Ctrl-C handler: stop after the current step.
+    pub stop: Option<Arc<AtomicBool>>,
+    /// Called with (step, total) about every 1 % of the run.
+    pub progress: Option<Box<dyn FnMut(usize, usize)>>,
+}
+
+/// `max |a - b| / max(max |b|, 1)`, NaN as infinity.
+pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    let d = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, worse);
+    let s = b.iter().map(|x| x.abs()).fold(1.0, worse);
+    let e = d / s;
+    if e.is_nan() { f64::INFINITY } else { e }
+}
+
+struct Stop {
+    status: RunStatus,
+    reason: String,
+}
+
+/// Run a planned experiment.
+///
+/// # Errors
+/// [`SetupError`] when MuJoCo cannot allocate; everything after the first step is a status
+/// in the summary instead.
+pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: RunOptions) -> Result<RunSummary, SetupError> {
+    let spec = &plan.experiment.spec;
+    let scene = &plan.scene;
+    let lay = scene.layout();
+    let file = scene.file.clone();
+    let alloc = |e: String| SetupError::Allocation { file: file.clone(), reason: e };
+    let mut model = Box::new(scene.model().clone());
+    model.opt_mut().disableflags |= mjtDisableBit::mjDSBL_AUTORESET as i32;
+    let mut data = MjData::try_new(model).map_err(|e| alloc(e.to_string()))?;
+    data.reset_keyframe(lay.grasp_key).map_err(|e| alloc(e.to_string()))?;
+    let mut oracle = Oracle::new(scene).map_err(|e| alloc(e.to_string()))?;
+    let mut ctl = Controller::new(spec.control.model, plan.native.clone(), lay, spec.control.null_space_damping);
+    let mut distributor = Distributor::new(spec.distributor.settings.clone()).map_err(|e| alloc(e.to_string()))?;
+    let method = spec.distributor.method;
+    let (nq, nv) = (lay.nq, lay.nv);
+    let mut qacc_cmd = vec![0.0; nv];
+    let mut scratch = vec![0.0; nv];
+    let (mut qpos0, mut qvel0) = (vec![0.0; nq], vec![0.0; nv]);
+    let mut acc = Accumulators {
+        arms: plan.arms.iter().map(|a| ArmAccumulator::new(&a.name, a.power_cap, a.torque_limit.is_some())).collect(),
+        solve_ns: Vec::with_capacity(plan.steps),
+        ..Accumulators::default()
+    };
+    let mut ticks: Vec<ArmTick> = vec![ArmTick::default(); lay.arms.len()];
+    let dt = plan.dt;
+    let div = spec.control.divergence;
+    let mut stop: Option<Stop> = None;
+    let mut steps_done = 0;
+    let mut clamped_steps = 0usize;
+    let bad_qacc = mjtWarning::mjWARN_BADQACC as usize;
+    let mut stopped_at = None;
+    if let Some(obs) = observer.as_deref_mut()
+        && let Err(e) = obs.start(plan, &data)
+    {
+        stop = Some(Stop { status: RunStatus::Failed, reason: format!("recording could not start: {e}") });
+    }
+    let settle_steps = (spec.control.settle / plan.dt).round() as usize;
+    if stop.is_none()
+        && let Err(reason) = settle(plan, &mut data, &mut ctl, &mut oracle, &mut distributor, &mut scratch, settle_steps)
+    {
+        stop = Some(Stop { status: RunStatus::Failed, reason });
+        stopped_at = Some(0.0);
+    }
+    let progress_every = (plan.steps / 100).max(1);
+    let wall = Instant::now();
+    for step in 0..plan.steps {
+        if stop.is_some() {
+            break;
+        }
+        if opts.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
+            stop = Some(Stop { status: RunStatus::Interrupted, reason: "interrupted (Ctrl-C)".into() });
+            stopped_at = Some(data.time());
+            break;
+        }
+        data.step1();
+        let t = data.time();
+        let record = step % plan.record_every == 0;
+        let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
+        let desired = plan.trajectory.sample(t);
+        let (accel, err) = commanded_acceleration(&desired, &pose, &twist, &spec.control.feedback);
+        let (pos_err, rot_err) = (err.fixed_rows::<3>(0).norm(), err.fixed_rows::<3>(3).norm());
+        acc.position.push(pos_err);
+        acc.orientation.push(rot_err);
+        if !(pos_err <= div.position_error_m && rot_err <= div.orientation_error_rad) {
+            stop = Some(Stop {
+                status: RunStatus::Diverged,
+                reason: format!("tracking error {pos_err:.3e} m / {rot_err:.3e} rad past the divergence thresholds ({} m, {} rad)", div.position_error_m, div.orientation_error_rad),
+            });
+            stopped_at = Some(t);
+            break;
+        }
+        if record {
+            qpos0.copy_from_slice(data.qpos());
+            qvel0.copy_from_slice(data.qvel());
+        }
+        // Controller terms, the problem and the distribution.
+        let motion = RigidMotion { pose, twist, accel };
+        let terms = ctl
+            .compute(lay, data.qpos(), data.qvel(), &pose, &twist, &accel, &mut oracle, &mut scratch)
+            .and_then(|()| ctl.native_object_wrench(lay, &motion))
+            .and_then(|()| Ok(ctl.problem(&plan.arms)?));
+        let problem = match terms {
+            Ok(p) => p,
+            Err(e) => {
+                stop = Some(Stop { status: RunStatus::Failed, reason: format!("controller at t = {t:.4} s: {e}") });
+                stopped_at = Some(t);
+                break;
+            }
+        };
+        let t0 = Instant::now();
+        let solved = distributor.solve(&problem, method);
+        let ns = t0.elapsed().as_nanos() as u64;
+        let d = match solved {
+            Ok(d) => d,
+            Err(e) => {
+                stop = Some(Stop { status: RunStatus::Failed, reason: format!("distributor at t = {t:.4} s: {e}") });
+                stopped_at = Some(t);
+                break;
+            }
+        };
+        acc.solve_ns.push(ns);
+        let feasible = match d.status {
+            Status::Optimal => true,
+            Status::IterationLimit => {
+                acc.iteration_limit_steps += 1;
+                true
+            }
+            Status::Infeasible => {
+                acc.infeasible_steps += 1;
+                false
+            }
+            Status::Singular => {
+                let arm = d.singular_arm.map_or_else(String::new, |(k, c)| format!(": arm `{}` condition {c:.3e}", plan.arms[k].name));
+                stop = Some(Stop { status: RunStatus::Failed, reason: format!("distributor singular at t = {t:.4} s{arm}") });
+                stopped_at = Some(t);
+                break;
+            }
+        };
+        if !feasible && spec.distributor.on_infeasible == InfeasiblePolicy::Stop {
+            let s = d.cap_scale_needed.map_or_else(String::new, |s| format!(" (cap scale needed {s:.4})"));
+            stop = Some(Stop { status: RunStatus::Failed, reason: format!("caps infeasible at t = {t:.4} s{s}; on_infeasible: stop") });
+            stopped_at = Some(t);
+            break;
+        }
+        // Torques to the actuators.
+        let clamped = write_ctrl(plan, &mut data, &d.torques);
+        clamped_steps += usize::from(clamped);
+        let total: f64 = d.powers.iter().sum();
+        acc.push_total(total, dt);
+        for (k, a) in acc.arms.iter_mut().enumerate() {
+            a.push(d.powers[k], d.torque_utilisation[k], dt, feasible);
+        }
+        let d = record.then(|| d.clone());
+        data.step2();
+        steps_done = step + 1;
+        // Divergence.
+        let finite = data.qpos().iter().chain(data.qvel()).all(|v| v.is_finite());
+        if !finite || data.warning()[bad_qacc].number > 0 {
+            stop = Some(Stop {
+                status: RunStatus::Diverged,
+                reason: if finite { "MuJoCo reported a bad acceleration (mjWARN_BADQACC)".into() } else { "non-finite state".into() },
+            });
+            stopped_at = Some(t);
+            break;
+        }
+        if record {
+            let d = d.expect("recorded tick keeps its distribution");
+            match measure(plan, &data, &mut oracle, &mut ctl, &d, &qpos0, &qvel0, &accel, &pose, &mut qacc_cmd, &mut ticks, &mut acc) {
+                Ok((wrench_err, obj_err)) => {
+                    if let Some(obs) = observer.as_deref_mut() {
+                        let tick = Tick {
+                            step,
+                            time: t,
+                            qpos: &qpos0,
+                            qvel: &qvel0,
+                            qacc: data.qacc(),
+                            ctrl: data.ctrl(),
+                            arms: &ticks,
+                            distribution: &d,
+                            desired: &desired,
+                            pose: &pose,
+                            twist: &twist,
+                            accel: &accel,
+                            pose_error: &err,
+                            wrench_rel_error: wrench_err,
+                            object_wrench_rel_error: obj_err,
+                            data: &data,
+                        };
+                        if let Err(e) = obs.tick(&tick) {
+                            stop = Some(Stop { status: RunStatus::Failed, reason: format!("recording failed at t = {t:.4} s: {e}") });
+                            stopped_at = Some(t);
+                        }
+                    }
+                }
+                Err(e) => {
+                    stop = Some(Stop { status: RunStatus::Failed, reason: format!("measurement at t = {t:.4} s: {e}") });
+                    stopped_at = Some(t);
+                }
+            }
+        }
+        if step % plan.visual_every == 0
+            && let Some(obs) = observer.as_deref_mut()
+            && let Err(e) = obs.visual(t, &data)
+        {
+            stop = Some(Stop { status: RunStatus::Failed, reason: format!("recording failed at t = {t:.4} s: {e}") });
+            stopped_at = Some(t);
+        }
+        if step % progress_every == 0
+            && let Some(p) = opts.progress.as_mut()
+        {
+            p(step, plan.steps);
+        }
+    }
+    if let Some(p) = opts.progress.as_mut() {
+        p(steps_done, plan.steps);
+    }
+    let wall_s = wall.elapsed().as_secs_f64();
+    let sim_time = steps_done as f64 * dt;
+    let (status, reason) = match stop {
+        Some(s) => (s.status, Some(s.reason)),
+        None => (RunStatus::Completed, None),
+    };
+    let reason = match (reason, clamped_steps) {
+        (r, 0) => r,
+        (Some(r), n) => Some(format!("{r}; actuator limits clamped the torque on {n} steps")),
+        (None, n) => Some(format!("completed; actuator limits clamped the torque on {n} steps")),
+    };
+    let mut summary = RunSummary {
+        name: spec.name.clone(),
+        experiment: plan.experiment.file.display().to_string(),
+        scene: file,
+        status,
+        reason,
+        stopped_at_s: stopped_at,
+        steps: steps_done,
+        timestep_s: dt,
+        sim_time_s: sim_time,
+        wall_time_s: wall_s,
+        realtime_factor: if wall_s > 0.0 { sim_time / wall_s } else { 0.0 },
+        model: match spec.control.model {
+            ModelChoice::Native => "native".into(),
+            ModelChoice::Mujoco => "mujoco".into(),
+        },
+        seed: spec.seed,
+        tracking: acc.tracking(),
+        wrench_agreement: acc.wrench_agreement(),
+        model_agreement: acc.model_agreement(),
+        arms: acc.arm_summaries(),
+        total: Total { energy: acc.total_energy, power_peak: acc.total_peak },
+        solver: acc.solver(method.as_str()),
+        files: vec!["summary.json".into()],
+    };
+    if let Some(obs) = observer {
+        match obs.finish(&summary) {
+            Ok(files) => summary.files.extend(files),
+            Err(e) => {
+                summary.status = RunStatus::Failed;
+                summary.reason = Some(format!("recording could not be finished: {e}"));
+            }
+        }
+    }
+    Ok(summary)
+}
+
+/// `ctrl = tau / (gear gain)` for every arm joint, clamped to a limited range; true when a
+/// value was clamped.
+fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVector<f64>]) -> bool {
+    let mut clamped = false;
+    let ctrl = data.ctrl_mut();
+    for (p, tau) in plan.arms.iter().zip(torques) {
+        for (drv, &x) in p.drives.iter().zip(tau.iter()) {
+            let mut u = x / drv.scale;
+            if let Some((lo, hi)) = drv.range {
+                let c = u.clamp(lo, hi);
+                clamped |= c != u;
+                u = c;
+            }
+            ctrl[drv.ctrl] = u;
+        }
+    }
+    clamped
+}
+
+/// Let the welds take up the load before the run: `steps` steps holding the start pose at
+/// rest (same controller and distributor), then the clock is reset to zero. The soft welds
+/// of MuJoCo transmit a static load only once they have deflected slightly (by about
+/// `R f / k`); starting the run from the keyframe instead shows a transient of a few weld time
+/// constants in which the transmitted wrenches differ from the planned ones by tens of percent.
+#[allow(clippy::too_many_arguments)]
+fn settle(
+    plan: &RunPlan,
+    data: &mut MjData<Box<MjModel>>,
+    ctl: &mut Controller,
+    oracle: &mut Oracle,
+    distributor: &mut Distributor,
+    scratch: &mut [f64],
+    steps: usize,
+) -> Result<(), String> {
+    let spec = &plan.experiment.spec;
+    let lay = plan.scene.layout();
+    let rest = RigidMotion::at_rest(plan.start);
+    for _ in 0..steps {
+        data.step1();
+        let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
+        let (accel, _) = commanded_acceleration(&rest, &pose, &twist, &spec.control.feedback);
+        let motion = RigidMotion { pose, twist, accel };
+        ctl.compute(lay, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
+            .and_then(|()| ctl.native_object_wrench(lay, &motion))
+            .map_err(|e| format!("controller while settling: {e}"))?;
+        let problem = ctl.problem(&plan.arms).map_err(|e| format!("controller while settling: {e}"))?;
+        let d = distributor.solve(&problem, spec.distributor.method).map_err(|e| format!("distributor while settling: {e}"))?;
+        if d.status == Status::Singular {
+            return Err("distributor singular while settling".into());
+        }
+        write_ctrl(plan, data, &d.torques);
+        data.step2();
+        if !data.qpos().iter().chain(data.qvel()).all(|v| v.is_finite()) {
+            return Err("non-finite state while settling".into());
+        }
+    }
+    data.set_time(0.0);
+    Ok(())
+}
+
+/// The measurements of a recorded tick: fills `ticks`, updates `acc`, returns the stacked
+/// wrench error and the object-wrench error.
+#[allow(clippy::too_many_arguments)]
+fn measure(
+    plan: &RunPlan,
+    data: &MjData<Box<MjModel>>,
+    oracle: &mut Oracle,
+    ctl: &mut Controller,
+    d: &Distribution,
+    qpos: &[f64],
+    qvel: &[f64],
+    accel: &Vector6<f64>,
+    pose: &Pose,
+    qacc_cmd: &mut [f64],
+    ticks: &mut [ArmTick],
+    acc: &mut Accumulators,
+) -> Result<(f64, f64), ControlError> {
+    let lay = plan.scene.layout();
+    let welds = weld_wrenches(&plan.scene, data)?;
+    let (mut num, mut den) = (0.0, 0.0);
+    qacc_cmd.fill(0.0);
+    for (a, t) in lay.arms.iter().zip(&ctl.arms) {
+        for j in 0..a.n_joints() {
+            qacc_cmd[a.dof_adr[j]] = t.qdd[j];
+        }
+    }
+    object_qacc(lay, &pose.rot, accel, qacc_cmd);
+    let snap = oracle.evaluate(qpos, qvel, qacc_cmd)?;
+    let (mut jac_e, mut bias_e) = (0.0f64, 0.0f64);
+    for (k, tick) in ticks.iter_mut().enumerate() {
+        let t = &ctl.arms[k];
+        let planned = d.wrench(k);
+        let sent: &DVector<f64> = &welds[k];
+        num += (sent - &planned).norm_squared();
+        den += planned.norm_squared();
+        tick.q.clone_from(&t.q);
+        tick.qd.clone_from(&t.qd);
+        tick.qdd.clone_from(&t.qdd);
+        tick.tau.clear();
+        tick.tau.extend_from_slice(d.torques[k].as_slice());
+        tick.power = d.powers[k];
+        tick.power_cap = plan.arms[k].power_cap;
+        tick.utilisation = tick.power_cap.filter(|c| *c > 0.0).map(|c| tick.power / c);
+        tick.planned = planned.as_slice().to_vec();
+        tick.transmitted = sent.as_slice().to_vec();
+        tick.bias_rel_error = rel_err(&t.bias, snap.arms[k].bias.as_slice());
+        tick.jacobian_rel_error = rel_err(t.jacobian.as_slice(), snap.arms[k].jacobian.as_slice());
+        jac_e = worse(jac_e, tick.jacobian_rel_error);
+        bias_e = worse(bias_e, tick.bias_rel_error);
+    }
+    let obj_e = rel_err(ctl.object_wrench.as_slice(), snap.object_wrench.as_slice());
+    acc.push_model(jac_e, bias_e, obj_e);
+    let wrench_err = if den > 0.0 { (num / den).sqrt() } else { num.sqrt() };
+    acc.wrench.push(wrench_err);
+    Ok((wrench_err, obj_e))
+}

@@ -1,0 +1,236 @@
+//! Resolving an experiment against its scene before anything runs: arm names, per-joint
+//! settings, actuators, the object the controller believes in, the trajectory and the step
+//! counts. Every problem is an error that names the experiment file, line and column (or the
+//! scene file and the MuJoCo element) and the fix; MuJoCo never sees an invalid input.
+
+use std::path::{Path, PathBuf};
+
+use mujoco_rs::mujoco_c::{mjtBias, mjtDyn, mjtGain, mjtTrn};
+use mujoco_rs::prelude::*;
+use nalgebra::Vector3;
+
+use super::native::{self, NativeBuildError, NativeScene};
+use super::scene::{Names, ObjectJoints, Scene, SceneError};
+use crate::experiment::load::{Experiment, ExperimentError, inertia_matrix};
+use crate::experiment::spec::ArmSettings;
+use crate::experiment::trajectory::{Trajectory, TrajectoryError};
+use crate::robot::{Pose, RigidObject};
+
+/// Why a run could not start.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SetupError {
+    /// The experiment file is wrong (names file, line, column, field).
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
+    /// The scene could not be loaded or does not follow the naming convention.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The native model could not be built from the scene.
+    #[error("{file}: {source}")]
+    Native { file: String, source: NativeBuildError },
+    /// An actuator the controller drives is not a plain joint motor.
+    #[error("{file}: actuator `{actuator}` {reason}; coload drives arms through motors `<motor joint=.. gear=..>` without dynamics, bias or delay")]
+    Actuator { file: String, actuator: String, reason: String },
+    /// MuJoCo could not allocate the simulation data.
+    #[error("{file}: MuJoCo could not allocate data: {reason}")]
+    Allocation { file: String, reason: String },
+}
+
+/// How the controller's torque of one joint reaches MuJoCo.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drive {
+    /// Index into `ctrl`.
+    pub ctrl: usize,
+    /// Joint torque per unit control: `gear * gain` (N m or N).
+    pub scale: f64,
+    /// Control range after the force range is folded in, when limited.
+    pub range: Option<(f64, f64)>,
+}
+
+/// One arm, resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmPlan {
+    /// `a{k}`.
+    pub name: String,
+    /// `P_k,max`.
+    pub power_cap: Option<f64>,
+    /// Symmetric torque limits (n_k).
+    pub torque_limit: Option<Vec<f64>>,
+    /// Joint weights (n_k).
+    pub weight: Option<Vec<f64>>,
+    /// One drive per joint.
+    pub drives: Vec<Drive>,
+}
+
+/// Everything the loop needs that comes from the experiment and the scene together.
+#[derive(Debug)]
+pub struct RunPlan {
+    /// The experiment.
+    pub experiment: Experiment,
+    /// The scene, with the experiment's timestep applied.
+    pub scene: Scene,
+    /// The native model, with the object beliefs applied.
+    pub native: NativeScene,
+    /// Arms in scene order.
+    pub arms: Vec<ArmPlan>,
+    /// The desired object motion.
+    pub trajectory: Trajectory,
+    /// Object pose at keyframe `grasp` (the trajectory's start).
+    pub start: Pose,
+    /// Integration step (s).
+    pub dt: f64,
+    /// Number of steps.
+    pub steps: usize,
+    /// Record (measure against MuJoCo) every this many steps.
+    pub record_every: usize,
+    /// Send transforms every this many steps.
+    pub visual_every: usize,
+    /// Output folder.
+    pub out_dir: PathBuf,
+}
+
+fn every(rate_hz: f64, dt: f64) -> usize {
+    ((1.0 / (rate_hz * dt)).round() as usize).max(1)
+}
+
+/// Resolve `exp` against its scene. `out` overrides the experiment's output folder.
+///
+/// # Errors
+/// [`SetupError`], naming the file and the field or element.
+pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> {
+    let spec = &exp.spec;
+    let scene_path = exp.scene_path();
+    if !scene_path.is_file() {
+        return Err(exp
+            .invalid("scene", format!("no scene file at {} (paths are relative to the experiment's folder)", scene_path.display()))
+            .into());
+    }
+    let scene = Scene::load_with(&scene_path, spec.distributor.settings.max_condition)?;
+    let file = scene.file.clone();
+    let lay = scene.layout().clone();
+    let model = scene.model();
+    let dt = spec.timestep.unwrap_or(model.opt().timestep);
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(exp.invalid("timestep", format!("the scene's timestep {dt} s is unusable; set `timestep`")).into());
+    }
+    let steps = (spec.duration / dt).round() as usize;
+    if steps == 0 {
+        return Err(exp.invalid("duration", format!("{} s is shorter than one step of {dt} s", spec.duration)).into());
+    }
+    if let Some(body) = &spec.object.body
+        && body != "object"
+    {
+        let bodies = Names((0..model.nbody() as usize).filter_map(|b| model.id_to_name(MjtObjBase::mjOBJ_BODY, b).map(str::to_owned)).collect());
+        return Err(exp.invalid("object.body", format!("scene {file} holds body `object` (the naming convention of models/README.md); `{body}` is not it. Bodies: {bodies}")).into());
+    }
+    // Arm settings: names must exist.
+    let names: Vec<String> = lay.arms.iter().map(|a| a.name.clone()).collect();
+    for key in spec.arms.keys() {
+        if key != "all" && !names.contains(key) {
+            return Err(exp
+                .invalid(format!("arms.{key}"), format!("scene {file} has no arm `{key}`; its arms are {} (or use `all`)", Names(names.clone())))
+                .into());
+        }
+    }
+    let all = spec.arms.get("all").cloned().unwrap_or_default();
+    let mut arms = Vec::with_capacity(lay.arms.len());
+    for a in &lay.arms {
+        let n = a.n_joints();
+        let key = if spec.arms.contains_key(&a.name) { a.name.clone() } else { "all".to_owned() };
+        let s: ArmSettings = spec.arms.get(&a.name).map_or_else(|| all.clone(), |own| own.over(&all));
+        let expand = |what: &str, v: &Option<crate::experiment::spec::PerJoint>| -> Result<Option<Vec<f64>>, SetupError> {
+            match v {
+                None => Ok(None),
+                Some(p) => p.expand(n).map(Some).ok_or_else(|| {
+                    exp.invalid(format!("arms.{key}.{what}"), format!("arm `{}` has {n} joints; give one number or a list of {n}", a.name)).into()
+                }),
+            }
+        };
+        let torque_limit = expand("torque_limit", &s.torque_limit)?;
+        let weight = expand("weight", &s.weight)?;
+        let drives = a.actuators.iter().map(|&id| drive(model, &file, id)).collect::<Result<Vec<_>, _>>()?;
+        arms.push(ArmPlan { name: a.name.clone(), power_cap: s.power_cap, torque_limit, weight, drives });
+    }
+    // The native model and the object beliefs.
+    let mut native = native::build_scene(model).map_err(|source| SetupError::Native { file: file.clone(), source })?;
+    let o = &spec.object;
+    if o.mass.is_some() || o.com.is_some() || o.inertia.is_some() {
+        let b = &native.object;
+        let obj = RigidObject::new(
+            b.name.clone(),
+            o.mass.unwrap_or(b.mass),
+            o.com.map_or(b.com, Vector3::from),
+            o.inertia.map_or(b.inertia, |i| inertia_matrix(&i)),
+            b.kind,
+        )
+        .map_err(|e| exp.invalid("object", e.to_string()))?;
+        native.object = obj;
+    }
+    // Start pose and trajectory.
+    let data = scene.grasp_data()?;
+    let ob = lay.object.body;
+    let start = Pose::from_pos_quat(data.xpos()[ob], data.xquat()[ob]);
+    drop(data);
+    let traj_spec = spec.trajectory.clone().unwrap_or_default();
+    let trajectory = Trajectory::new(&traj_spec, &start).map_err(|e| trajectory_error(&exp, &e))?;
+    if matches!(lay.object.joints, ObjectJoints::Planar { .. }) && !trajectory.is_planar() {
+        return Err(exp
+            .invalid("trajectory", format!("scene {file} is planar (x-z plane, rotation about y): the trajectory must move only in x and z and rotate only about y"))
+            .into());
+    }
+    let out_dir = match (out, &spec.record.out) {
+        (Some(o), _) => o.to_owned(),
+        (None, Some(o)) => PathBuf::from(o),
+        (None, None) => PathBuf::from("runs").join(&spec.name),
+    };
+    let record_every = every(spec.record.rate_hz, dt);
+    let visual_every = every(spec.record.visual_rate_hz, dt);
+    let mut scene = scene;
+    scene.set_timestep(dt);
+    Ok(RunPlan { experiment: exp, scene, native, arms, trajectory, start, dt, steps, record_every, visual_every, out_dir })
+}
+
+fn trajectory_error(exp: &Experiment, e: &TrajectoryError) -> SetupError {
+    exp.invalid(e.field().to_owned(), e.to_string()).into()
+}
+
+/// The drive of actuator `id`, or why it is not a plain motor.
+fn drive(model: &MjModel, file: &str, id: usize) -> Result<Drive, SetupError> {
+    let name = model.id_to_name(MjtObjBase::mjOBJ_ACTUATOR, id).map_or_else(|| format!("#{id}"), str::to_owned);
+    let bad = |reason: String| SetupError::Actuator { file: file.to_owned(), actuator: name.clone(), reason };
+    if model.actuator_trntype()[id] != mjtTrn::mjTRN_JOINT {
+        return Err(bad("does not act on a joint".into()));
+    }
+    if model.actuator_dyntype()[id] != mjtDyn::mjDYN_NONE {
+        return Err(bad("has activation dynamics".into()));
+    }
+    if model.actuator_gaintype()[id] != mjtGain::mjGAIN_FIXED || model.actuator_biastype()[id] != mjtBias::mjBIAS_NONE {
+        return Err(bad("has a non-fixed gain or a bias (position/velocity servo)".into()));
+    }
+    if model.actuator_delay()[id] != 0.0 || model.actuator_ctrlnum()[id] != 1 {
+        return Err(bad("has a delay or several controls".into()));
+    }
+    let out = model.actuator_outadr()[id].max(0) as usize;
+    let scale = model.actuator_gear()[out][0] * model.actuator_gainprm()[id][0];
+    if !(scale.is_finite() && scale != 0.0) {
+        return Err(bad(format!("has gear * gain = {scale}")));
+    }
+    let ctrl = model.actuator_ctrladr()[id].max(0) as usize;
+    let mut range: Option<(f64, f64)> = None;
+    let mut meet = |lo: f64, hi: f64| {
+        range = Some(range.map_or((lo, hi), |(a, b)| (a.max(lo), b.min(hi))));
+    };
+    if model.actuator_ctrllimited()[id] {
+        let r = model.actuator_ctrlrange()[id];
+        meet(r[0], r[1]);
+    }
+    if model.actuator_forcelimited()[id] {
+        // force = gain * ctrl (no bias); fold the force range into the control range.
+        let g = model.actuator_gainprm()[id][0];
+        let r = model.actuator_forcerange()[id];
+        let (a, b) = (r[0] / g, r[1] / g);
+        meet(a.min(b), a.max(b));
+    }
+    Ok(Drive { ctrl, scale, range })
+}
