@@ -103,6 +103,17 @@ enum Command {
     Version,
 }
 
+/// Write to standard output; a closed pipe (`coload run .. | head`) is not an error.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush())
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        eprintln!("coload: cannot write to standard output: {e}");
+    }
+}
+
 fn parse_method(s: &str) -> Result<Method, String> {
     s.parse()
 }
@@ -130,8 +141,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     distributor::distribute(&problem, Method::Balanced, &settings)?.cap_scale_needed;
             }
             match format {
-                Format::Json => println!("{}", serde_json::to_string_pretty(&d)?),
-                Format::Table => print!("{}", coload::report::distribution_table(&d)),
+                Format::Json => emit(&(serde_json::to_string_pretty(&d)? + "\n")),
+                Format::Table => emit(&coload::report::distribution_table(&d)),
             }
             Ok(ExitCode::from(match d.status {
                 Status::Optimal => 0,
@@ -150,8 +161,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 Err(e) => return Err(anyhow::anyhow!("{}: {e}", file.display())),
             };
             match format {
-                Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
-                Format::Table => print!("{}", ellipsoid::render_table(&report)),
+                Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
+                Format::Table => emit(&ellipsoid::render_table(&report)),
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -161,7 +172,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             match out {
                 Some(path) => std::fs::write(&path, xml)
                     .with_context(|| format!("{}: cannot write the scene", path.display()))?,
-                None => print!("{xml}"),
+                None => emit(&xml),
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -170,8 +181,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             use coload::sim::validate::{self, ValidateOptions};
             let report = validate::validate(&model, &ValidateOptions { samples, seed })?;
             match format {
-                Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
-                Format::Table => print!("{}", validate::render_table(&report)),
+                Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
+                Format::Table => emit(&validate::render_table(&report)),
             }
             let failures = report.failures();
             if failures.is_empty() {
@@ -261,10 +272,10 @@ fn run_experiment(
     let json = serde_json::to_string_pretty(&summary)?;
     std::fs::write(&path, json + "\n").with_context(|| format!("{}: cannot write the summary", path.display()))?;
     match format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&summary)?),
+        Format::Json => emit(&(serde_json::to_string_pretty(&summary)? + "\n")),
         Format::Table => {
-            print!("{}", render_table(&summary));
-            println!("wrote {}", path.display());
+            emit(&render_table(&summary));
+            emit(&format!("wrote {}\n", path.display()));
         }
     }
     Ok(ExitCode::from(match summary.status {

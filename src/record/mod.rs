@@ -1,1 +1,52 @@
 //! Recording runs to MCAP files for Foxglove (no MuJoCo calls here).
+//!
+//! - [`writer`]: [`Recorder`] writes `DIR/run.mcap`: JSON channels with JSON Schemas and
+//!   official Foxglove (protobuf) channels, metadata, summary and indexes. Log time = publish
+//!   time = simulation time in ns; messages in time order; JSON numbers always finite.
+//! - [`foxglove`]: builders of Foxglove messages (frame transforms, body geometry, ellipsoids,
+//!   force arrows); the one place that maps MuJoCo `[w, x, y, z]` quaternions to Foxglove's
+//!   `{x, y, z, w}`.
+//! - [`inspect()`]: what a recording holds and whether it was finished.
+//! - [`recover()`]: repairs the file of a killed run (keeps every complete chunk).
+//!
+//! A run records, in this order: `Recorder::create`, channels, `metadata`, then per step
+//! `write_foxglove` / `write_json` with non-decreasing times, then `finish`:
+//!
+//! ```no_run
+//! use coload::record::{Recorder, RecordOptions, foxglove as fx};
+//! use foxglove::schemas::{FrameTransforms, SceneUpdate};
+//!
+//! let mut rec = Recorder::create("out/run.mcap", RecordOptions::default())?;
+//! let tf = rec.foxglove_channel::<FrameTransforms>("/tf")?;
+//! let scene = rec.foxglove_channel::<SceneUpdate>("/scene")?;
+//! let state = rec.json_channel("/arms", "coload.ArmState",
+//!     &serde_json::json!({"type": "object", "properties": {"power": {"type": "number"}}}))?;
+//! rec.metadata("run", [("scene".to_string(), "tri".to_string())].into())?;
+//! for step in 0..1000u64 {
+//!     let t_ns = step * 2_000_000; // 2 ms time step
+//!     rec.write_foxglove(tf, t_ns, &fx::frame_transforms(t_ns,
+//!         &[("world", "object", [0.0, 0.0, 0.5], [1.0, 0.0, 0.0, 0.0])]))?;
+//!     rec.write_foxglove(scene, t_ns, &fx::entities_update(vec![fx::arrow_entity(
+//!         t_ns, "force/a0", "world", [0.1, 0.0, 0.5], [0.0, 0.0, 9.81], 0.01,
+//!         [1.0, 0.2, 0.2, 1.0])]))?;
+//!     rec.write_json(state, t_ns, &serde_json::json!({"power": 12.5}))?;
+//! }
+//! let stats = rec.finish()?;
+//! # Ok::<(), coload::record::RecordError>(())
+//! ```
+
+pub mod error;
+mod finite;
+pub mod foxglove;
+pub mod inspect;
+pub mod recover;
+mod scan;
+pub mod writer;
+
+pub use error::RecordError;
+pub use inspect::{ChannelSummary, Inspection, TimeRange, Unfinished, inspect, recovered_name};
+pub use recover::{RecoveryReport, recover};
+pub use scan::StopReason;
+pub use writer::{
+    ChannelId, Compression, DEFAULT_CHUNK_SIZE, RecordOptions, RecordStats, Recorder,
+};

@@ -24,8 +24,20 @@ pub const RING_ARMS: std::ops::RangeInclusive<usize> = 3..=64;
 pub type Generator = fn() -> Result<String, SceneError>;
 
 /// The shipped scene files: `(file name under models/, generator)`.
-pub const SHIPPED: [(&str, Generator); 3] =
-    [("planar_3arm.xml", planar_scene), ("tri_arm.xml", tri_arm_scene), ("quad_arm.xml", quad_arm_scene)];
+pub const SHIPPED: [(&str, Generator); 4] = [
+    ("planar_3arm.xml", planar_scene),
+    ("tri_arm.xml", tri_arm_scene),
+    ("quad_arm.xml", quad_arm_scene),
+    ("ring8_arm.xml", ring8_scene),
+];
+
+/// [`ring_scene`] with 8 arms (`models/ring8_arm.xml`).
+///
+/// # Errors
+/// As [`ring_scene`].
+pub fn ring8_scene() -> Result<String, SceneError> {
+    ring_scene(8)
+}
 
 /// One link of an arm: a body with one joint at its origin.
 #[derive(Debug, Clone)]

@@ -1,0 +1,116 @@
+//! The independent Python check (`scripts/check_mcap.py`, Python's `mcap` + `jsonschema`) on
+//! files our recorder writes: a good file passes with the right counts; a JSON message that
+//! breaks its schema, and a cut-off file, fail. Runs `scripts/install_pytools.sh` first, which
+//! installs `.pytools/` from PyPI if it is missing.
+
+#[path = "record_common.rs"]
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use coload::record::{RecordOptions, Recorder, recover};
+use common::*;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `.pytools/bin/python`, after running `scripts/install_pytools.sh` once per test binary
+/// (idempotent: it returns at once when the pinned tools are in place, and installs them
+/// from PyPI when `.pytools/` is missing or holds other versions).
+fn python() -> &'static Path {
+    static PY: OnceLock<PathBuf> = OnceLock::new();
+    PY.get_or_init(|| {
+        let out = Command::new("bash")
+            .arg(root().join("scripts/install_pytools.sh"))
+            .output()
+            .expect("run scripts/install_pytools.sh");
+        assert!(
+            out.status.success(),
+            "install_pytools.sh failed:\n{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let py = root().join(".pytools/bin/python");
+        assert!(py.exists(), "install_pytools.sh left no {}", py.display());
+        py
+    })
+}
+
+fn check(file: &Path, topics: &[&str]) -> Output {
+    let mut cmd = Command::new(python());
+    cmd.arg(root().join("scripts/check_mcap.py")).arg(file);
+    for t in topics {
+        cmd.args(["--expect-topic", t]);
+    }
+    cmd.output().expect("run check_mcap.py")
+}
+
+#[test]
+fn python_reader_accepts_our_file_with_the_right_counts() {
+    let dir = test_dir("python_good");
+    let path = dir.join("run.mcap");
+    let (stats, expected) =
+        write_sample(&path, 300, RecordOptions { chunk_size: 8192, ..Default::default() });
+    let out = check(&path, &["/tf", "/arms", "/scene"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "check_mcap failed: {stderr}");
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["has_summary"], true);
+    assert_eq!(report["message_count"], expected.len() as u64);
+    assert_eq!(report["time_range_ns"], serde_json::json!([0, 299 * 2_000_000]));
+    assert_eq!(report["metadata"], serde_json::json!(["run", "checkpoint"]));
+    assert_eq!(report["problems"], serde_json::json!([]));
+    let want = counts(&expected);
+    let channels = report["channels"].as_array().unwrap();
+    assert_eq!(channels.len(), 3);
+    for c in channels {
+        let topic = c["topic"].as_str().unwrap();
+        assert_eq!(c["messages"], want[topic], "{topic}");
+        assert_eq!(c["messages"], stats.channel_message_counts[topic], "{topic}");
+    }
+    let arms = channels.iter().find(|c| c["topic"] == "/arms").unwrap();
+    assert_eq!(arms["schema_encoding"], "jsonschema");
+    assert_eq!(arms["message_encoding"], "json");
+
+    // A recovered file passes too.
+    let cut = dir.join("cut.mcap");
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let out = check(&cut, &[]);
+    assert!(!out.status.success(), "a cut-off file has no summary: must fail");
+    let fixed = dir.join("cut.recovered.mcap");
+    let rep = recover(&cut, &fixed).unwrap();
+    let out = check(&fixed, &["/tf"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["message_count"], rep.messages_kept);
+}
+
+#[test]
+fn python_reader_rejects_schema_violations_and_missing_topics() {
+    let dir = test_dir("python_bad");
+    let path = dir.join("bad.mcap");
+    let mut rec = Recorder::create(&path, RecordOptions::default()).unwrap();
+    let ch = rec.json_channel("/arms", "coload.ArmState", &arm_schema()).unwrap();
+    rec.write_json(ch, 0, &serde_json::json!({"step": 0, "name": "a0", "power": [1.0, 2.0, 3.0]}))
+        .unwrap();
+    // `power` has two entries, the schema wants three.
+    rec.write_json(ch, 1, &serde_json::json!({"step": 1, "name": "a0", "power": [1.0, 2.0]}))
+        .unwrap();
+    rec.finish().unwrap();
+    let out = check(&path, &["/arms", "/nowhere"]);
+    assert_eq!(out.status.code(), Some(1));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let problems: Vec<String> = report["problems"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(problems.len(), 2, "{problems:?}");
+    assert!(problems[0].contains("/arms") && problems[0].contains("power"), "{problems:?}");
+    assert!(problems[1].contains("/nowhere"), "{problems:?}");
+}
