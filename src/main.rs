@@ -99,6 +99,26 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// List an MCAP file's channels, schemas, message counts, time range and metadata; says
+    /// whether it was finished (a killed run's file is not: see `recover`).
+    Inspect {
+        /// The MCAP file (e.g. runs/NAME/run.mcap).
+        file: PathBuf,
+        /// Output format.
+        #[arg(long, short, value_enum, default_value = "table")]
+        format: Format,
+    },
+    /// Turn the MCAP file of a killed run into a readable, indexed one holding every complete
+    /// chunk (the input is not modified).
+    Recover {
+        /// The damaged MCAP file.
+        input: PathBuf,
+        /// Where to write the repaired file.
+        output: PathBuf,
+        /// Output format of the report.
+        #[arg(long, short, value_enum, default_value = "table")]
+        format: Format,
+    },
     /// Print the versions of coload and of the MuJoCo library it runs with.
     Version,
 }
@@ -199,6 +219,25 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         #[cfg(feature = "sim")]
         Command::Run { experiment, out, duration, method, format, quiet } => run_experiment(&experiment, out, duration, method, format, quiet),
+        Command::Inspect { file, format } => {
+            let report = coload::record::inspect(&file)?;
+            match format {
+                Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
+                Format::Table => emit(&report.to_string()),
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Recover { input, output, format } => {
+            if input == output {
+                anyhow::bail!("{}: recover writes a new file; give an output path other than the input", output.display());
+            }
+            let report = coload::record::recover(&input, &output)?;
+            match format {
+                Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
+                Format::Table => emit(&report.to_string()),
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Version => {
             println!("coload {}", env!("CARGO_PKG_VERSION"));
             #[cfg(feature = "sim")]
@@ -264,7 +303,9 @@ fn run_experiment(
         b
     });
     let progress: Option<Box<dyn FnMut(usize, usize)>> = bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize)>);
-    let summary = run(&plan, None, RunOptions { stop: Some(stop), progress })?;
+    let mut mcap = plan.experiment.spec.record.mcap.then(|| coload::sim::record_run::McapObserver::new(plan.out_dir.join("run.mcap")));
+    let observer = mcap.as_mut().map(|m| m as &mut dyn coload::sim::run::Observer);
+    let summary = run(&plan, observer, RunOptions { stop: Some(stop), progress })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

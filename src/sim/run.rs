@@ -30,7 +30,7 @@ use nalgebra::{DVector, Vector6};
 use super::controller::{ControlError, Controller, object_qacc, object_state};
 use super::oracle::{Oracle, weld_wrenches};
 use super::run_setup::{RunPlan, SetupError};
-use crate::distributor::{Distribution, Distributor, Status};
+use crate::distributor::{Distribution, Distributor, Problem, Status};
 use crate::experiment::control::commanded_acceleration;
 use crate::experiment::spec::{InfeasiblePolicy, ModelChoice};
 use crate::report::summary::{Accumulators, ArmAccumulator, RunStatus, RunSummary, Total, worse};
@@ -67,6 +67,14 @@ pub struct Tick<'a> {
     pub qvel: &'a [f64],
     /// MuJoCo's acceleration in this step.
     pub qacc: &'a [f64],
+    /// The constraint solver's warm start of this step (with `qpos`, `qvel`, `ctrl` and
+    /// `time` it makes `mj_forward` reproduce `qacc` exactly).
+    pub qacc_warmstart: &'a [f64],
+    /// MuJoCo's acceleration the controller commanded (nv; from each arm's `qddot` and the
+    /// object's commanded acceleration).
+    pub qacc_cmd: &'a [f64],
+    /// The distribution problem of this step (`J_k`, `C_k`, caps, weights, grasp points).
+    pub problem: &'a Problem,
     pub ctrl: &'a [f64],
     pub arms: &'a [ArmTick],
     pub distribution: &'a Distribution,
@@ -147,7 +155,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     let (nq, nv) = (lay.nq, lay.nv);
     let mut qacc_cmd = vec![0.0; nv];
     let mut scratch = vec![0.0; nv];
-    let (mut qpos0, mut qvel0) = (vec![0.0; nq], vec![0.0; nv]);
+    let (mut qpos0, mut qvel0, mut warm0) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
     let mut acc = Accumulators {
         arms: plan.arms.iter().map(|a| ArmAccumulator::new(&a.name, a.power_cap, a.torque_limit.is_some())).collect(),
         solve_ns: Vec::with_capacity(plan.steps),
@@ -186,7 +194,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         }
         data.step1();
         let t = data.time();
-        let record = step % plan.record_every == 0;
+        let record = plan.record_rate.is_tick(step);
         let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
         let desired = plan.trajectory.sample(t);
         let (accel, err) = commanded_acceleration(&desired, &pose, &twist, &spec.control.feedback);
@@ -204,6 +212,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         if record {
             qpos0.copy_from_slice(data.qpos());
             qvel0.copy_from_slice(data.qvel());
+            warm0.copy_from_slice(data.qacc_warmstart());
         }
         // Controller terms, the problem and the distribution.
         let motion = RigidMotion { pose, twist, accel };
@@ -286,6 +295,9 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
                             qpos: &qpos0,
                             qvel: &qvel0,
                             qacc: data.qacc(),
+                            qacc_warmstart: &warm0,
+                            qacc_cmd: &qacc_cmd,
+                            problem: &problem,
                             ctrl: data.ctrl(),
                             arms: &ticks,
                             distribution: &d,
@@ -310,7 +322,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
                 }
             }
         }
-        if step % plan.visual_every == 0
+        if plan.visual_rate.is_tick(step)
             && let Some(obs) = observer.as_deref_mut()
             && let Err(e) = obs.visual(t, &data)
         {

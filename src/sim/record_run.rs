@@ -1,0 +1,281 @@
+//! The MCAP recorder of a run (`DIR/run.mcap`): an [`Observer`] that turns the loop's ticks
+//! into Foxglove messages ([`crate::record`] writes them). Channels (sim time everywhere):
+//!
+//! | topic | schema | rate |
+//! |---|---|---|
+//! | `/tf` | `foxglove.FrameTransforms`: world to every body | `record.visual_rate_hz` |
+//! | `/scene/static` | `foxglove.SceneUpdate`: every body's geoms, frame-locked to the body | once per simulated second |
+//! | `/viz/ellipsoids` | `foxglove.SceneUpdate`: arm force ellipsoids at their grasp points, team ellipsoid at `O` | `record.rate_hz` |
+//! | `/viz/wrenches` | `foxglove.SceneUpdate`: planned (orange) and transmitted (blue) force arrows per arm | `record.rate_hz` |
+//! | `/arm/<name>/state` | `coload.ArmState` (JSON) | `record.rate_hz` |
+//! | `/distribution` | `coload.Distribution` (JSON) | `record.rate_hz` |
+//! | `/object` | `coload.Object` (JSON) | `record.rate_hz` |
+//! | `/validation` | `coload.Validation` (JSON) | `record.rate_hz` |
+//! | `/mujoco/state` | `coload.MujocoState` (JSON): time, qpos, qvel, qacc, qacc_warmstart, ctrl | `record.rate_hz` |
+//!
+//! Our JSON schemas are in [`super::record_schemas`]. A metadata record `coload` holds the
+//! experiment file's text and path, the scene file's SHA-256, the versions and the seed; a
+//! metadata record `summary` is written at the end with the run's status.
+//!
+//! **Ellipsoids.** Arm k's force ellipsoid is the set of pure forces `f` (moment zero) it can
+//! apply within its cap: `f^T (A_k)_ff f <= P_k,max` with `A_k = J_k W_k J_k^T` (27) and
+//! `(.)_ff` the force block, semi-axes `sqrt(P / eig)` (N); an arm without a cap is scaled by
+//! its current power. The team's is `f^T (M^-1)_ff f <= sum_k P_k,max` with
+//! `M = sum_k A_k^-1` (19)-(20). Both ignore the offset `o_k` of the load-free torques (the
+//! ellipsoids show capability directions, not the current operating point). Drawn at
+//! [`FORCE_SCALE`] m per N, like the arrows. Planar scenes draw the x-z part with a thin y axis.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use foxglove::schemas::{FrameTransforms, SceneEntity, SceneUpdate};
+use mujoco_rs::mujoco_c::_mjtGeomBase as mjtGeomBase;
+use mujoco_rs::prelude::*;
+use nalgebra::{DMatrix, Matrix3, SymmetricEigen};
+use sha2::{Digest, Sha256};
+
+use super::record_schemas as schemas;
+use super::run::{Observer, ObserverError, Tick};
+use super::run_setup::RunPlan;
+use crate::record::foxglove as fx;
+use crate::record::{ChannelId, RecordOptions, Recorder};
+use crate::report::summary::RunSummary;
+
+/// Metres per newton of the force arrows and ellipsoids.
+pub const FORCE_SCALE: f64 = 0.01;
+
+/// Sim time (s) to MCAP nanoseconds.
+pub fn time_ns(t: f64) -> u64 {
+    (t.max(0.0) * 1e9).round() as u64
+}
+
+struct Channels {
+    tf: ChannelId,
+    scene: ChannelId,
+    ellipsoids: ChannelId,
+    wrenches: ChannelId,
+    arms: Vec<ChannelId>,
+    distribution: ChannelId,
+    object: ChannelId,
+    validation: ChannelId,
+    mujoco: ChannelId,
+}
+
+/// Records a run to `run.mcap`.
+pub struct McapObserver {
+    path: PathBuf,
+    rec: Option<Recorder>,
+    ch: Option<Channels>,
+    bodies: Vec<fx::BodyGeoms>,
+    frames: Vec<String>,
+    last_scene_ns: Option<u64>,
+    planar: bool,
+}
+
+impl McapObserver {
+    /// A recorder that will write `path` when the run starts.
+    pub fn new(path: impl AsRef<Path>) -> McapObserver {
+        McapObserver { path: path.as_ref().to_owned(), rec: None, ch: None, bodies: Vec::new(), frames: Vec::new(), last_scene_ns: None, planar: false }
+    }
+
+    fn rec(&mut self) -> Result<&mut Recorder, ObserverError> {
+        self.rec.as_mut().ok_or_else(|| "the recorder is not open".into())
+    }
+}
+
+fn body_frame(model: &MjModel, b: usize) -> String {
+    if b == 0 {
+        return "world".into();
+    }
+    model.id_to_name(MjtObjBase::mjOBJ_BODY, b).map_or_else(|| format!("body_{b}"), str::to_owned)
+}
+
+/// Every body's geoms as Foxglove primitives (meshes, planes and height fields are skipped).
+fn scene_geoms(model: &MjModel) -> Vec<fx::BodyGeoms> {
+    let mut out: Vec<fx::BodyGeoms> = (0..model.nbody() as usize).map(|b| fx::BodyGeoms { frame_id: body_frame(model, b), geoms: Vec::new() }).collect();
+    let (types, sizes, pos, quat, rgba, body) =
+        (model.geom_type(), model.geom_size(), model.geom_pos(), model.geom_quat(), model.geom_rgba(), model.geom_bodyid());
+    for g in 0..model.ngeom() as usize {
+        let s = sizes[g];
+        let shape = match types[g] {
+            mjtGeomBase::mjGEOM_BOX => fx::GeomShape::Box { half_extents: s },
+            mjtGeomBase::mjGEOM_SPHERE => fx::GeomShape::Sphere { radius: s[0] },
+            mjtGeomBase::mjGEOM_CAPSULE => fx::GeomShape::Capsule { radius: s[0], half_length: s[1] },
+            mjtGeomBase::mjGEOM_CYLINDER => fx::GeomShape::Cylinder { radius: s[0], half_length: s[1] },
+            mjtGeomBase::mjGEOM_ELLIPSOID => fx::GeomShape::Ellipsoid { radii: s },
+            _ => continue,
+        };
+        let c = rgba[g];
+        out[body[g] as usize].geoms.push(fx::Geom {
+            shape,
+            pos: pos[g],
+            quat_wxyz: quat[g],
+            rgba: [f64::from(c[0]), f64::from(c[1]), f64::from(c[2]), f64::from(c[3])],
+        });
+    }
+    out.retain(|b| !b.geoms.is_empty());
+    out
+}
+
+fn sha256_hex(path: &Path) -> String {
+    match std::fs::read(path) {
+        Ok(bytes) => Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect(),
+        Err(e) => format!("unreadable: {e}"),
+    }
+}
+
+/// The force block of a quadratic form as a 3x3 matrix (planar `[fx, fz, my]`: x-z block,
+/// with a tiny y entry so the ellipsoid is drawn flat).
+fn force_block(q: &DMatrix<f64>, planar: bool) -> Matrix3<f64> {
+    if planar {
+        Matrix3::new(q[(0, 0)], 0.0, q[(0, 1)], 0.0, 1e12, 0.0, q[(1, 0)], 0.0, q[(1, 1)])
+    } else {
+        Matrix3::from_fn(|r, c| q[(r, c)])
+    }
+}
+
+/// Axes and semi-axes (m, after [`FORCE_SCALE`]) of `{f : f^T q f <= level}`.
+fn ellipsoid_axes(q: &Matrix3<f64>, level: f64) -> Option<(Matrix3<f64>, [f64; 3])> {
+    let e = SymmetricEigen::new(*q);
+    let mut semi = [0.0; 3];
+    for i in 0..3 {
+        let l = e.eigenvalues[i];
+        if !(l > 0.0 && level > 0.0) {
+            return None;
+        }
+        semi[i] = ((level / l).sqrt() * FORCE_SCALE).min(10.0);
+    }
+    semi.iter().all(|s| s.is_finite()).then_some((e.eigenvectors, semi))
+}
+
+impl Observer for McapObserver {
+    fn start(&mut self, plan: &RunPlan, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError> {
+        let mut rec = Recorder::create(&self.path, RecordOptions::default())?;
+        let model = data.model();
+        let lay = plan.scene.layout();
+        self.planar = lay.task.dim() == 3;
+        let ch = Channels {
+            tf: rec.foxglove_channel::<FrameTransforms>("/tf")?,
+            scene: rec.foxglove_channel::<SceneUpdate>("/scene/static")?,
+            ellipsoids: rec.foxglove_channel::<SceneUpdate>("/viz/ellipsoids")?,
+            wrenches: rec.foxglove_channel::<SceneUpdate>("/viz/wrenches")?,
+            arms: lay
+                .arms
+                .iter()
+                .map(|a| rec.json_channel(&format!("/arm/{}/state", a.name), "coload.ArmState", &schemas::arm_state()))
+                .collect::<Result<_, _>>()?,
+            distribution: rec.json_channel("/distribution", "coload.Distribution", &schemas::distribution())?,
+            object: rec.json_channel("/object", "coload.Object", &schemas::object())?,
+            validation: rec.json_channel("/validation", "coload.Validation", &schemas::validation())?,
+            mujoco: rec.json_channel("/mujoco/state", "coload.MujocoState", &schemas::mujoco_state())?,
+        };
+        let exp = &plan.experiment;
+        let mut meta = BTreeMap::new();
+        meta.insert("experiment_file".into(), exp.file.display().to_string());
+        meta.insert("experiment".into(), exp.text.clone());
+        meta.insert("scene_file".into(), plan.scene.file.clone());
+        meta.insert("scene_sha256".into(), sha256_hex(Path::new(&plan.scene.file)));
+        meta.insert("coload_version".into(), env!("CARGO_PKG_VERSION").into());
+        meta.insert("mujoco_version".into(), super::version::mujoco_version());
+        meta.insert("seed".into(), exp.spec.seed.to_string());
+        meta.insert("timestep_s".into(), plan.dt.to_string());
+        meta.insert("method".into(), exp.spec.distributor.method.as_str().into());
+        rec.metadata("coload", meta)?;
+        self.bodies = scene_geoms(model);
+        self.frames = (1..model.nbody() as usize).map(|b| body_frame(model, b)).collect();
+        self.rec = Some(rec);
+        self.ch = Some(ch);
+        Ok(())
+    }
+
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError> {
+        let t_ns = time_ns(tick.time);
+        let planar = self.planar;
+        let ch = self.ch.as_ref().ok_or("the recorder is not open")?;
+        let (arms_ch, dist_ch, obj_ch, val_ch, mj_ch, ell_ch, wr_ch) =
+            (ch.arms.clone(), ch.distribution, ch.object, ch.validation, ch.mujoco, ch.ellipsoids, ch.wrenches);
+        let rec = self.rec()?;
+        for (k, c) in arms_ch.iter().enumerate() {
+            rec.write_json(*c, t_ns, &schemas::ArmStateMsg::new(tick, k))?;
+        }
+        rec.write_json(dist_ch, t_ns, &schemas::DistributionMsg::new(tick))?;
+        rec.write_json(obj_ch, t_ns, &schemas::ObjectMsg::new(tick))?;
+        rec.write_json(val_ch, t_ns, &schemas::ValidationMsg::new(tick))?;
+        rec.write_json(mj_ch, t_ns, &schemas::MujocoStateMsg::new(tick))?;
+        // Force ellipsoids and arrows.
+        let o = tick.pose.pos;
+        let p = tick.problem;
+        let mut ell: Vec<SceneEntity> = Vec::with_capacity(p.n_arms() + 1);
+        let mut arrows: Vec<SceneEntity> = Vec::with_capacity(2 * p.n_arms());
+        let m = p.m();
+        let mut team = DMatrix::<f64>::zeros(m, m);
+        let mut team_ok = true;
+        let mut team_level = 0.0;
+        for (k, arm) in p.arms().iter().enumerate() {
+            let w = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(arm.joints(), |j, _| arm.weight_of(j)));
+            let a = &arm.jacobian * w * arm.jacobian.transpose();
+            match a.clone().try_inverse() {
+                Some(ai) => team += ai,
+                None => team_ok = false,
+            }
+            let level = arm.power_cap.unwrap_or(tick.arms[k].power);
+            team_level += level;
+            let g = arm.grasp_point.as_ref().map_or([0.0; 3], |g| if planar { [g[0], 0.0, g[1]] } else { [g[0], g[1], g[2]] });
+            let at = [o.x + g[0], o.y + g[1], o.z + g[2]];
+            let name = &p.names()[k];
+            if let Some((axes, semi)) = ellipsoid_axes(&force_block(&a, planar), level) {
+                ell.push(fx::ellipsoid_entity(t_ns, &format!("ellipsoid/{name}"), "world", at, &axes, semi, [0.3, 0.7, 1.0, 0.25]));
+            }
+            let f = |v: &[f64]| if planar { [v[0], 0.0, v[1]] } else { [v[0], v[1], v[2]] };
+            let planned = f(&tick.arms[k].planned);
+            let sent = f(&tick.arms[k].transmitted);
+            arrows.push(fx::arrow_entity(t_ns, &format!("planned/{name}"), "world", at, planned, FORCE_SCALE, [1.0, 0.55, 0.0, 1.0]));
+            arrows.push(fx::arrow_entity(t_ns, &format!("transmitted/{name}"), "world", at, sent, FORCE_SCALE, [0.1, 0.4, 1.0, 0.8]));
+        }
+        if team_ok
+            && let Some(mi) = team.try_inverse()
+            && let Some((axes, semi)) = ellipsoid_axes(&force_block(&mi, planar), team_level)
+        {
+            ell.push(fx::ellipsoid_entity(t_ns, "ellipsoid/team", "world", [o.x, o.y, o.z], &axes, semi, [0.2, 1.0, 0.4, 0.2]));
+        }
+        rec.write_foxglove(ell_ch, t_ns, &fx::entities_update(ell))?;
+        rec.write_foxglove(wr_ch, t_ns, &fx::entities_update(arrows))?;
+        Ok(())
+    }
+
+    fn visual(&mut self, time: f64, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError> {
+        let t_ns = time_ns(time);
+        let (tf, scene) = {
+            let ch = self.ch.as_ref().ok_or("the recorder is not open")?;
+            (ch.tf, ch.scene)
+        };
+        let resend = self.last_scene_ns.is_none_or(|last| t_ns >= last + 1_000_000_000);
+        if resend {
+            let msg = fx::scene_update(t_ns, &self.bodies);
+            self.rec()?.write_foxglove(scene, t_ns, &msg)?;
+            self.last_scene_ns = Some(t_ns);
+        }
+        let (xpos, xquat) = (data.xpos(), data.xquat());
+        let list: Vec<(&str, &str, [f64; 3], [f64; 4])> =
+            self.frames.iter().enumerate().map(|(i, f)| ("world", f.as_str(), xpos[i + 1], xquat[i + 1])).collect();
+        let msg = fx::frame_transforms(t_ns, &list);
+        self.rec()?.write_foxglove(tf, t_ns, &msg)?;
+        Ok(())
+    }
+
+    fn finish(&mut self, summary: &RunSummary) -> Result<Vec<String>, ObserverError> {
+        let Some(mut rec) = self.rec.take() else { return Ok(Vec::new()) };
+        let mut meta = BTreeMap::new();
+        meta.insert("status".into(), summary.status.as_str().into());
+        meta.insert("steps".into(), summary.steps.to_string());
+        meta.insert("sim_time_s".into(), summary.sim_time_s.to_string());
+        if let Some(r) = &summary.reason {
+            meta.insert("reason".into(), r.clone());
+        }
+        meta.insert("summary_json".into(), serde_json::to_string(summary)?);
+        rec.metadata("summary", meta)?;
+        rec.finish()?;
+        let name = self.path.file_name().map_or_else(|| "run.mcap".into(), |n| n.to_string_lossy().into_owned());
+        Ok(vec![name])
+    }
+}
