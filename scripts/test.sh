@@ -4,5 +4,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/install_mujoco.sh
+# The independent MCAP reader (Python's mcap + jsonschema) used by the recording tests.
+scripts/install_pytools.sh
 cargo test --locked --no-default-features
 cargo test --locked

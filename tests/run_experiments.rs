@@ -1,0 +1,160 @@
+//! Short versions of every shipped experiment, run through the library exactly as `coload run`
+//! does, with the figures issue 4 asks for: tracking, planned-vs-transmitted wrenches (MuJoCo's
+//! weld forces are the oracle), the native model against `mj_inverse`, and the caps.
+#![cfg(feature = "sim")]
+
+use std::path::{Path, PathBuf};
+
+use coload::distributor::Method;
+use coload::experiment::Experiment;
+use coload::report::summary::{RunStatus, RunSummary};
+use coload::sim::record_run::McapObserver;
+use coload::sim::run::{Observer, RunOptions, run};
+use coload::sim::run_setup::plan;
+
+fn experiment(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments").join(format!("{name}.yaml"))
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("coload_run_{}_{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Run `file` for `duration` s (None: as written), optionally with another method, recording
+/// to MCAP in a fresh folder.
+fn run_short(file: &Path, duration: Option<f64>, method: Option<Method>, tag: &str) -> (RunSummary, PathBuf) {
+    let mut exp = Experiment::load(file).unwrap_or_else(|e| panic!("{e}"));
+    if let Some(d) = duration {
+        exp.spec.duration = d;
+    }
+    if let Some(m) = method {
+        exp.spec.distributor.method = m;
+    }
+    let dir = out_dir(tag);
+    let plan = plan(exp, Some(&dir)).unwrap_or_else(|e| panic!("{e}"));
+    let mut obs = McapObserver::new(dir.join("run.mcap"));
+    let summary = run(&plan, Some(&mut obs as &mut dyn Observer), RunOptions::default()).unwrap();
+    println!("{}", coload::report::summary::render_table(&summary));
+    (summary, dir)
+}
+
+fn assert_agreement(s: &RunSummary) {
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.reason);
+    assert!(s.model_agreement.max_rel_error <= 1e-8, "model agreement {:e}", s.model_agreement.max_rel_error);
+    assert!(s.model_agreement.ticks > 0 && s.wrench_agreement.ticks > 0);
+    assert!(s.wrench_agreement.rms_rel_error <= 0.02, "wrench agreement rms {:e}", s.wrench_agreement.rms_rel_error);
+}
+
+#[test]
+fn tri_arm_circle_meets_the_issue_figures() {
+    // 3 s: the 2 s ramp and one second at full speed (0.079 m/s, 0.079 m/s^2 centripetal).
+    let (s, dir) = run_short(&experiment("tri_arm_circle"), Some(3.0), None, "circle");
+    assert_agreement(&s);
+    assert!(s.tracking.position_rms_m <= 1e-3, "position rms {}", s.tracking.position_rms_m);
+    assert!(s.tracking.orientation_rms_rad <= 0.01, "orientation rms {}", s.tracking.orientation_rms_rad);
+    assert_eq!(s.steps, 3000);
+    assert!((s.sim_time_s - 3.0).abs() < 1e-9);
+    assert_eq!(s.wrench_agreement.ticks, 300);
+    assert_eq!(s.solver.method, "dual");
+    assert_eq!(s.solver.infeasible_steps, 0);
+    assert!(s.solver.median_ns > 0 && s.solver.median_ns <= s.solver.p99_ns && s.solver.p99_ns <= s.solver.max_ns);
+    // The object moved: the arms worked against gravity and motion.
+    for a in &s.arms {
+        assert!(a.power_peak > a.power_mean && a.power_mean > 0.0 && a.energy > 0.0, "{a:?}");
+    }
+    assert!(s.files.iter().any(|f| f == "run.mcap"));
+    assert!(dir.join("run.mcap").is_file());
+}
+
+#[test]
+fn tri_arm_capped_respects_the_cap_where_it_binds() {
+    let file = experiment("tri_arm_capped");
+    let (capped, _) = run_short(&file, Some(4.0), None, "capped");
+    assert_agreement(&capped);
+    let a1 = capped.arms.iter().find(|a| a.name == "a1").unwrap();
+    let cap = a1.power_cap.unwrap();
+    // The cap binds (the peak sits on it) and no feasible step exceeds it.
+    assert!(a1.power_peak >= cap * 0.999 && a1.power_peak <= cap * (1.0 + 1e-6), "a1 peak {} cap {cap}", a1.power_peak);
+    for a in &capped.arms {
+        assert_eq!(a.time_over_cap_s, 0.0, "{} over its cap", a.name);
+    }
+    assert_eq!(capped.solver.infeasible_steps, 0);
+    // Unconstrained on the same path exceeds a1's cap for part of the run: the cap matters.
+    let (free, _) = run_short(&file, Some(4.0), Some(Method::Unconstrained), "capped_free");
+    let a1_free = free.arms.iter().find(|a| a.name == "a1").unwrap();
+    assert!(a1_free.power_peak > cap * 1.01, "unconstrained a1 peak {} vs cap {cap}", a1_free.power_peak);
+    assert!(a1_free.time_over_cap_s > 0.1, "unconstrained time over cap {}", a1_free.time_over_cap_s);
+    // The capped optimum costs more total energy than the unconstrained minimum, but not much.
+    assert!(capped.total.energy >= free.total.energy * (1.0 - 1e-9));
+    assert!(capped.total.energy <= free.total.energy * 1.05);
+}
+
+#[test]
+fn planar_3arm_lift_tracks_and_agrees() {
+    let (s, _) = run_short(&experiment("planar_3arm_lift"), Some(2.0), None, "planar");
+    assert_agreement(&s);
+    assert!(s.tracking.position_rms_m <= 1e-3 && s.tracking.orientation_rms_rad <= 0.01, "{:?}", s.tracking);
+}
+
+#[test]
+fn quad_arm_waypoints_tracks_and_agrees() {
+    let (s, _) = run_short(&experiment("quad_arm_waypoints"), Some(2.0), None, "quad");
+    assert_agreement(&s);
+    assert_eq!(s.arms.len(), 4);
+    assert!(s.tracking.position_rms_m <= 1e-3 && s.tracking.orientation_rms_rad <= 0.01, "{:?}", s.tracking);
+}
+
+#[test]
+fn ring8_lift_tracks_and_agrees() {
+    let (s, _) = run_short(&experiment("ring8_lift"), Some(1.0), None, "ring8");
+    assert_agreement(&s);
+    assert_eq!(s.arms.len(), 8);
+    assert!(s.tracking.position_rms_m <= 1e-3 && s.tracking.orientation_rms_rad <= 0.01, "{:?}", s.tracking);
+}
+
+#[test]
+fn mujoco_model_controller_gives_the_same_run() {
+    let file = experiment("tri_arm_circle");
+    let mut exp = Experiment::load(&file).unwrap();
+    exp.spec.duration = 0.5;
+    exp.spec.control.model = coload::experiment::spec::ModelChoice::Mujoco;
+    let dir = out_dir("mujoco_model");
+    let plan = plan(exp, Some(&dir)).unwrap();
+    let mj = run(&plan, None, RunOptions::default()).unwrap();
+    let (native, _) = run_short(&file, Some(0.5), None, "native_model");
+    assert_eq!(mj.status, RunStatus::Completed, "{:?}", mj.reason);
+    assert_eq!(mj.model, "mujoco");
+    // The two models agree to ~1e-15, so the runs agree far below the tracking error.
+    for (a, b) in mj.arms.iter().zip(&native.arms) {
+        assert!((a.energy - b.energy).abs() <= 1e-9 * b.energy, "{}: {} vs {}", a.name, a.energy, b.energy);
+    }
+    assert!((mj.tracking.position_rms_m - native.tracking.position_rms_m).abs() < 1e-9);
+}
+
+#[test]
+fn a_run_that_blows_up_stops_as_diverged() {
+    // Lifting the planar plate 10 cm with a 10 deg tilt drives arm a0 through a singular
+    // configuration; the tracking error passes the thresholds.
+    let text = std::fs::read_to_string(experiment("planar_3arm_lift"))
+        .unwrap()
+        .replace("position: [0.0, 0.0, 0.05], rotation_deg: [0.0, 5.0, 0.0]", "position: [0.0, 0.0, 0.10], rotation_deg: [0.0, 10.0, 0.0]");
+    assert!(text.contains("0.10], rotation_deg: [0.0, 10.0"));
+    let file = experiment("planar_3arm_lift");
+    let exp = Experiment::parse(&file, text).unwrap();
+    let dir = out_dir("diverge");
+    let plan = plan(exp, Some(&dir)).unwrap();
+    let mut obs = McapObserver::new(dir.join("run.mcap"));
+    let s = run(&plan, Some(&mut obs as &mut dyn Observer), RunOptions::default()).unwrap();
+    assert_eq!(s.status, RunStatus::Diverged, "{:?}", s.reason);
+    let t = s.stopped_at_s.expect("stopping time");
+    assert!(t > 0.1 && t < 4.0, "stopped at {t}");
+    assert!(s.reason.as_deref().unwrap_or("").contains("divergence"), "{:?}", s.reason);
+    // Nothing lost: the recording is finished and readable up to the stop.
+    let ins = coload::record::inspect(dir.join("run.mcap")).unwrap();
+    assert!(ins.has_summary);
+    let last = ins.time_range.unwrap().last_ns as f64 * 1e-9;
+    assert!(last <= t + 1e-9 && last > t - 0.02, "last message {last} vs stop {t}");
+}

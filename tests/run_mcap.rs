@@ -1,0 +1,250 @@
+//! `run.mcap` of real runs of the binary: every channel read back with the `mcap` crate and
+//! with Python's independent reader, counts that match the rates, exact replay of
+//! `/mujoco/state` in MuJoCo, and nothing lost on Ctrl-C, on a kill and on a full disk.
+#![cfg(feature = "sim")]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use mujoco_rs::prelude::*;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn coload() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_coload"))
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("coload_mcap_{}_{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn python() -> &'static Path {
+    static PY: OnceLock<PathBuf> = OnceLock::new();
+    PY.get_or_init(|| {
+        let out = Command::new("bash").arg(root().join("scripts/install_pytools.sh")).output().expect("install_pytools.sh");
+        assert!(out.status.success(), "install_pytools.sh: {}", String::from_utf8_lossy(&out.stderr));
+        root().join(".pytools/bin/python")
+    })
+}
+
+/// Python's reader on `file`: its JSON report (panics with the problems on failure).
+fn python_check(file: &Path) -> serde_json::Value {
+    let out = Command::new(python()).arg(root().join("scripts/check_mcap.py")).arg(file).output().unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or(serde_json::Value::Null);
+    assert!(out.status.success(), "check_mcap.py failed on {}: {}\n{}", file.display(), report, String::from_utf8_lossy(&out.stderr));
+    report
+}
+
+fn run_circle(dir: &Path, duration: f64) -> Output {
+    coload()
+        .args(["run", root().join("experiments/tri_arm_circle.yaml").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap()])
+        .args(["--duration", &duration.to_string()])
+        .output()
+        .unwrap()
+}
+
+struct Read {
+    counts: BTreeMap<String, usize>,
+    schemas: BTreeMap<String, (String, String)>,
+    json: BTreeMap<String, Vec<(u64, serde_json::Value)>>,
+    times: Vec<u64>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+}
+
+fn read(file: &Path) -> Read {
+    let bytes = std::fs::read(file).unwrap();
+    let mut r = Read { counts: BTreeMap::new(), schemas: BTreeMap::new(), json: BTreeMap::new(), times: Vec::new(), metadata: BTreeMap::new() };
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let topic = m.channel.topic.clone();
+        let schema = m.channel.schema.as_ref().unwrap();
+        r.schemas.insert(topic.clone(), (schema.name.clone(), schema.encoding.clone()));
+        *r.counts.entry(topic.clone()).or_default() += 1;
+        r.times.push(m.log_time);
+        assert_eq!(m.log_time, m.publish_time);
+        if m.channel.message_encoding == "json" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            r.json.entry(topic).or_default().push((m.log_time, v));
+        }
+    }
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary");
+    for idx in &summary.metadata_indexes {
+        let meta = mcap::read::metadata(&bytes, idx).unwrap();
+        r.metadata.insert(meta.name.clone(), meta.metadata.into_iter().collect());
+    }
+    for chunk in &summary.chunk_indexes {
+        assert_eq!(chunk.compression, "zstd");
+    }
+    r
+}
+
+#[test]
+fn every_channel_reads_back_with_the_right_schema_and_rate() {
+    let dir = out_dir("channels");
+    let out = run_circle(&dir, 2.0);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let file = dir.join("run.mcap");
+    let r = read(&file);
+    let foxglove = [("/tf", "foxglove.FrameTransforms", 120), ("/scene/static", "foxglove.SceneUpdate", 2), ("/viz/ellipsoids", "foxglove.SceneUpdate", 200), ("/viz/wrenches", "foxglove.SceneUpdate", 200)];
+    for (topic, schema, n) in foxglove {
+        assert_eq!(r.schemas[topic], (schema.to_owned(), "protobuf".to_owned()), "{topic}");
+        assert_eq!(r.counts[topic], n, "{topic}");
+    }
+    let json = [
+        ("/arm/a0/state", "coload.ArmState"),
+        ("/arm/a1/state", "coload.ArmState"),
+        ("/arm/a2/state", "coload.ArmState"),
+        ("/distribution", "coload.Distribution"),
+        ("/object", "coload.Object"),
+        ("/validation", "coload.Validation"),
+        ("/mujoco/state", "coload.MujocoState"),
+    ];
+    for (topic, schema) in json {
+        assert_eq!(r.schemas[topic], (schema.to_owned(), "jsonschema".to_owned()), "{topic}");
+        assert_eq!(r.counts[topic], 200, "{topic}: 100 Hz for 2 s");
+    }
+    assert_eq!(r.counts.len(), foxglove.len() + json.len());
+    assert!(r.times.windows(2).all(|w| w[0] <= w[1]), "messages out of time order");
+    // Sim time: the record ticks sit on the 10 ms grid, the timestamp field equals log time.
+    for (t, v) in &r.json["/object"] {
+        assert_eq!(t % 10_000_000, 0);
+        let ts = &v["timestamp"];
+        assert_eq!(ts["sec"].as_u64().unwrap() * 1_000_000_000 + ts["nsec"].as_u64().unwrap(), *t);
+    }
+    // Power against cap on every arm message; planned and transmitted wrenches agree.
+    for (_, v) in &r.json["/arm/a1/state"] {
+        assert!(v["power"].as_f64().unwrap() <= v["power_cap"].as_f64().unwrap());
+    }
+    for (_, v) in &r.json["/validation"] {
+        assert!(v["wrench_rel_error"].as_f64().unwrap() < 1e-3, "{v}");
+        assert!(v["object_wrench_rel_error"].as_f64().unwrap() < 1e-8, "{v}");
+    }
+    // Metadata: the experiment verbatim, the scene's hash, versions, seed; the final status.
+    let meta = &r.metadata["coload"];
+    assert_eq!(meta["experiment"], std::fs::read_to_string(root().join("experiments/tri_arm_circle.yaml")).unwrap());
+    assert_eq!(meta["scene_sha256"].len(), 64);
+    assert_eq!(meta["seed"], "1");
+    assert!(meta["mujoco_version"].starts_with("3.17"), "{}", meta["mujoco_version"]);
+    assert_eq!(r.metadata["summary"]["status"], "completed");
+    // The independent reader agrees, and every JSON message is valid against its schema.
+    let py = python_check(&file);
+    assert_eq!(py["message_count"].as_u64().unwrap() as usize, r.counts.values().sum::<usize>());
+    assert!(py["problems"].as_array().unwrap().is_empty(), "{py}");
+    // `coload inspect` lists the same.
+    let ins = coload().args(["inspect", file.to_str().unwrap(), "--format", "json"]).output().unwrap();
+    let ins: serde_json::Value = serde_json::from_slice(&ins.stdout).unwrap();
+    assert_eq!(ins["has_summary"], true);
+    assert_eq!(ins["message_count"].as_u64().unwrap() as usize, r.counts.values().sum::<usize>());
+}
+
+#[test]
+fn mujoco_state_replays_exactly() {
+    let dir = out_dir("replay");
+    let out = run_circle(&dir, 0.5);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read(&dir.join("run.mcap"));
+    let model = MjModel::from_xml(root().join("models/tri_arm.xml")).unwrap();
+    let mut data = model.make_data();
+    let vec = |v: &serde_json::Value| -> Vec<f64> { v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    let states = &r.json["/mujoco/state"];
+    assert_eq!(states.len(), 50);
+    let mut worst = 0.0f64;
+    for (_, s) in states {
+        data.qpos_mut().copy_from_slice(&vec(&s["qpos"]));
+        data.qvel_mut().copy_from_slice(&vec(&s["qvel"]));
+        data.ctrl_mut().copy_from_slice(&vec(&s["ctrl"]));
+        data.qacc_warmstart_mut().copy_from_slice(&vec(&s["qacc_warmstart"]));
+        data.set_time(s["time"].as_f64().unwrap());
+        data.forward();
+        let want = vec(&s["qacc"]);
+        let scale = want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        let err = data.qacc().iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / scale;
+        worst = worst.max(err);
+    }
+    println!("replay: worst relative qacc error {worst:e}");
+    assert!(worst <= 1e-12, "replayed qacc differs by {worst:e}");
+}
+
+fn wait_for_size(file: &Path, bytes: u64, limit: Duration) {
+    let t0 = Instant::now();
+    while std::fs::metadata(file).map_or(0, |m| m.len()) < bytes {
+        assert!(t0.elapsed() < limit, "{} did not reach {bytes} bytes", file.display());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn spawn_long_run(dir: &Path) -> std::process::Child {
+    coload()
+        .args(["run", root().join("experiments/tri_arm_circle.yaml").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "600"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn a_killed_run_is_recovered_with_every_complete_chunk() {
+    let dir = out_dir("kill");
+    let file = dir.join("run.mcap");
+    let mut child = spawn_long_run(&dir);
+    wait_for_size(&file, 1_500_000, Duration::from_secs(120));
+    child.kill().unwrap(); // SIGKILL: no handler runs
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+    let ins = coload().args(["inspect", file.to_str().unwrap(), "--format", "json"]).output().unwrap();
+    let ins: serde_json::Value = serde_json::from_slice(&ins.stdout).unwrap();
+    assert_eq!(ins["has_summary"], false, "a killed run has no summary");
+    let fixed = dir.join("run.recovered.mcap");
+    let rec = coload().args(["recover", file.to_str().unwrap(), fixed.to_str().unwrap(), "--format", "json"]).output().unwrap();
+    assert!(rec.status.success(), "{}", String::from_utf8_lossy(&rec.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&rec.stdout).unwrap();
+    let kept = report["messages_kept"].as_u64().unwrap();
+    assert!(kept > 1000, "{report}");
+    let r = read(&fixed);
+    assert_eq!(r.counts.values().sum::<usize>() as u64, kept);
+    // Every record channel kept the same ticks (chunks hold whole ticks or cut between them).
+    let n = r.counts["/mujoco/state"] as i64;
+    assert!((r.counts["/object"] as i64 - n).abs() <= 1);
+    let py = python_check(&fixed);
+    assert!(py["problems"].as_array().unwrap().is_empty(), "{py}");
+}
+
+#[test]
+fn ctrl_c_finishes_the_run_and_its_files() {
+    let dir = out_dir("sigint");
+    let file = dir.join("run.mcap");
+    let child = spawn_long_run(&dir);
+    wait_for_size(&file, 600_000, Duration::from_secs(120));
+    let pid = child.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted");
+    let stopped = summary["stopped_at_s"].as_f64().unwrap();
+    assert!(stopped > 0.0 && stopped < 600.0);
+    let r = read(&file);
+    assert_eq!(r.metadata["summary"]["status"], "interrupted");
+    let py = python_check(&file);
+    assert_eq!(py["has_summary"], true);
+}
+
+#[test]
+fn a_full_disk_is_reported_not_swallowed() {
+    let dir = out_dir("full");
+    std::os::unix::fs::symlink("/dev/full", dir.join("run.mcap")).unwrap();
+    let out = run_circle(&dir, 0.2);
+    assert_eq!(out.status.code(), Some(6), "{}", String::from_utf8_lossy(&out.stdout));
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    let reason = summary["reason"].as_str().unwrap();
+    assert!(reason.contains("No space left") && reason.contains("run.mcap"), "{reason}");
+}
