@@ -14,7 +14,7 @@
 //! wrench of a 2 kg box plus a random disturbance; caps at 0.8 x the unconstrained per-arm
 //! power for every third arm (so caps bind) and 3 x for the rest. `paper` is exponential in
 //! N: it runs up to N = 8 (N = 16 would visit up to 65,536 subsets). About 70 cases at
-//! ~2 s each: under 5 minutes in all.
+//! ~2 s each: under 5 minutes in all (`-- --measurement-time 3` for steadier medians: ~5 min).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -46,7 +46,6 @@ pub fn capped_problem(n_arms: usize, seed: u64) -> Problem {
 fn methods(c: &mut Criterion) {
     let settings = Settings::default();
     let mut g = c.benchmark_group("distribute");
-    g.warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_millis(1500)).sample_size(40);
     for n in SIZES {
         let p = capped_problem(n, 42 + n as u64);
         for m in Method::ALL {
@@ -65,5 +64,14 @@ fn methods(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, methods);
+// Timing defaults here (not on the group) so that the command line overrides them, e.g.
+// `-- --measurement-time 5` for steadier medians.
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_millis(1500))
+        .sample_size(40);
+    targets = methods
+}
 criterion_main!(benches);

@@ -380,3 +380,34 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// `s*` of `dual` and `socp` (the m-dimensional certificate of `cap_scale.rs` whenever
+    /// every arm is capped and `n_k = m`) against `balanced`, which always runs the full
+    /// N-dimensional balanced solve: equal to 1e-9 relative, feasible or not, N up to 64.
+    /// `dual` still passes KKT.
+    #[test]
+    fn cap_scale_matches_the_full_balanced_solve(seed in any::<u64>(), n_arms in 2usize..65, planar in any::<bool>(), tight in any::<bool>()) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let m = if planar { 3 } else { 6 };
+        let (w, arms) = random_arms(&mut rng, n_arms, m, m, false);
+        let (lo, hi) = if tight { (0.3, 1.2) } else { (0.7, 4.0) };
+        let frac: Vec<Option<f64>> = (0..n_arms).map(|_| Some(rng.random_range(lo..hi))).collect();
+        let p = with_caps(&w, &arms, &frac);
+        let full = solve(&p, Method::Balanced).cap_scale_needed.unwrap();
+        let d = solve(&p, Method::Dual);
+        let s = d.cap_scale_needed.unwrap();
+        prop_assert!((s - full).abs() <= 1e-9 * full, "dual s* {} vs balanced {}", s, full);
+        if n_arms <= 16 {
+            let c = solve(&p, Method::Socp).cap_scale_needed.unwrap();
+            prop_assert!((c - full).abs() <= 1e-9 * full, "socp s* {} vs balanced {}", c, full);
+        }
+        match d.status {
+            Status::Optimal => check_kkt(&p, &d, &[]),
+            Status::Infeasible => prop_assert!(s > 1.0),
+            other => prop_assert!(false, "status {:?}: {:?}", other, d.notes),
+        }
+    }
+}

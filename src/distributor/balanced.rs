@@ -546,6 +546,11 @@ pub(crate) fn cap_scale_with<D: DimName>(r: &Reduced<D>, settings: &Settings, ev
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
+    // The m-dimensional certificate (`cap_scale.rs`) when it covers the problem: the same
+    // s* to the tolerance, without the N-dimensional Newton.
+    if let Some(c) = super::cap_scale::certified(r, settings) {
+        return Some(c.upper);
+    }
     ev.ensure(r.n_arms());
     solve_with(r, settings, ev, None).and_then(|b| b.scale.is_finite().then_some(b.scale))
 }

@@ -51,6 +51,7 @@
 use nalgebra::{DefaultAllocator, DimName, OMatrix, OVector, allocator::Allocator};
 
 use super::balanced;
+use super::cap_scale;
 use super::closed_form;
 use super::reduced::Reduced;
 use super::solution::{BALANCED_FALLBACK_NOTE, ReducedSolution};
@@ -528,31 +529,44 @@ where
     if (0..n).all(|k| r.cap[k].is_none_or(|c| meets(k, c))) {
         return unconstrained;
     }
-    // Feasibility first: s* and its certificate (balanced.rs, THEORY.md "Feasibility").
+    // Feasibility first: s* and its certificate (THEORY.md "Feasibility"). When the
+    // m-dimensional certificate of `cap_scale.rs` proves s* < 1 - 200 tol, the problem is
+    // feasible and not degenerate, and the balanced solve (whose distribution only the
+    // infeasible and degenerate answers use) is skipped: the same decisions, s* to the
+    // tolerance. Otherwise the full balanced solve (balanced.rs).
     ev.ensure(n);
-    let Some(bal) = balanced::solve_with(r, settings, ev, Some(&l0)) else { return unconstrained };
     let mut out = ReducedSolution::optimal(Vec::new());
     out.status = Status::Infeasible;
-    if !bal.scale.is_finite() {
-        out.notes.push(
-            "infeasible for every cap scale: an arm with zero cap has uncancellable bias power, \
-             or the zero-cap arms would have to carry the object"
-                .into(),
-        );
-        return infeasible(out, bal.f);
-    }
-    out.cap_scale_needed = Some(bal.scale);
-    // Infeasible when the certified lower bound g(mu) <= s* exceeds 1: mu is the certificate.
-    if bal.lower > 1.0 + tol {
-        let mu_c: f64 = (0..n).map(|k| bal.mu[k] * r.cap[k].unwrap_or(0.0)).sum();
-        out.notes.push(format!(
-            "infeasible: s* = {:.9} > 1. Certificate mu = {:?} (mu >= 0, the balanced dual \
-             multipliers): alpha^T M(mu)^-1 alpha = {:.6e} > sum_k mu_k c_k = {:.6e}, so the dual \
-             d(t mu - 1) grows without bound as t -> infinity",
-            bal.scale, bal.mu, bal.phi, mu_c
-        ));
-        return infeasible(out, bal.f);
-    }
+    let fast = cap_scale::certified(r, settings).filter(|c| c.upper < 1.0 - 200.0 * tol);
+    let (scale, mut bal) = match fast {
+        Some(c) => (c.upper, None),
+        None => {
+            let Some(bal) = balanced::solve_with(r, settings, ev, Some(&l0)) else { return unconstrained };
+            if !bal.scale.is_finite() {
+                out.notes.push(
+                    "infeasible for every cap scale: an arm with zero cap has uncancellable bias power, \
+                     or the zero-cap arms would have to carry the object"
+                        .into(),
+                );
+                return infeasible(out, bal.f);
+            }
+            out.cap_scale_needed = Some(bal.scale);
+            // Infeasible when the certified lower bound g(mu) <= s* exceeds 1: mu is the
+            // certificate.
+            if bal.lower > 1.0 + tol {
+                let mu_c: f64 = (0..n).map(|k| bal.mu[k] * r.cap[k].unwrap_or(0.0)).sum();
+                out.notes.push(format!(
+                    "infeasible: s* = {:.9} > 1. Certificate mu = {:?} (mu >= 0, the balanced dual \
+                     multipliers): alpha^T M(mu)^-1 alpha = {:.6e} > sum_k mu_k c_k = {:.6e}, so the dual \
+                     d(t mu - 1) grows without bound as t -> infinity",
+                    bal.scale, bal.mu, bal.phi, mu_c
+                ));
+                return infeasible(out, bal.f);
+            }
+            (bal.scale, Some(bal))
+        }
+    };
+    out.cap_scale_needed = Some(scale);
     // Zero effective caps pin f_k = 0 (lambda_k -> infinity); the other arms form the dual.
     let pmax = |k: usize| r.cap[k].map_or(0.0, |c| c + r.residual[k]);
     let is_pinned = |k: usize| r.cap[k].is_some_and(|c| c <= tol * pmax(k));
@@ -575,8 +589,10 @@ where
         newton(r, &arms, &cap, &mut lambda, ev, settings)
     };
     out.iterations = iterations;
-    let degenerate = bal.scale >= 1.0 - 100.0 * tol;
-    if outcome != Outcome::Converged && degenerate {
+    // (Only with the balanced solve: the fast path above implies s* < 1 - 200 tol and no
+    // zero caps, so neither fallback below can apply to it.)
+    let degenerate = scale >= 1.0 - 100.0 * tol;
+    if let Some(bal) = bal.take_if(|_| outcome != Outcome::Converged && degenerate) {
         // The feasible set is (numerically) the single point of the balanced distribution.
         out.status = if bal.converged { Status::Optimal } else { Status::IterationLimit };
         out.f = bal.f;
@@ -588,7 +604,7 @@ where
         ));
         return out;
     }
-    if outcome == Outcome::Failed && arms.is_empty() {
+    if let Some(bal) = bal.take_if(|_| outcome == Outcome::Failed && arms.is_empty()) {
         out.status = Status::IterationLimit;
         out.f = bal.f;
         out.cap_multipliers = vec![0.0; n];

@@ -1,7 +1,7 @@
 //! Optimal load distribution among N cooperating arms: pure mathematics on nalgebra, no
 //! MuJoCo (builds and tests with `--no-default-features`).
 //!
-//! Entry points: [`distribute`] (one call, allocates its scratch space and result) and
+//! Entry points: [`distribute`] (one call, allocates its result; scratch space kept per thread) and
 //! [`Distributor`] (the same solve with scratch space and result buffers kept between calls,
 //! for control loops). Every method works on the reduced problem of `reduced.rs` (the change
 //! of variables (23)-(27)) and returns a [`Distribution`].
@@ -18,6 +18,7 @@
 //! Ellipsoids (1)-(20) and (28): `ellipsoid.rs`. Internal wrenches: `internal.rs`.
 
 pub mod balanced;
+mod cap_scale;
 pub mod closed_form;
 pub mod conic;
 pub mod dual;
@@ -33,6 +34,7 @@ pub mod spd;
 pub mod status;
 
 use std::any::Any;
+use std::cell::RefCell;
 use std::time::Instant;
 
 use nalgebra::{DefaultAllocator, DimName, U1, U2, U3, U4, U5, U6, allocator::Allocator};
@@ -46,8 +48,11 @@ pub use status::{Method, Settings, Status};
 
 /// Solve `problem` with `method`.
 ///
-/// Allocates a fresh workspace and result each call; for repeated solves (a control loop)
-/// [`Distributor::solve`] gives the same result, bit for bit, without the allocations.
+/// Allocates a fresh result each call; the scratch space (the reduced problem and the solver
+/// buffers, as in [`Distributor`]) is kept per thread and reused by the next call on that
+/// thread (grown to the largest N seen; the buffers carry no state between solves). For
+/// repeated solves (a control loop) [`Distributor::solve`] gives the same result, bit for
+/// bit, without allocating the result either.
 ///
 /// # Errors
 /// [`InputError`] for settings out of range or a problem the method refuses (the `paper`
@@ -60,8 +65,18 @@ pub fn distribute(
 ) -> Result<Distribution, InputError> {
     check_settings(settings)?;
     let mut out = Distribution::blank();
-    solve_with(&mut None, problem, method, settings, &mut out)?;
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => solve_with(&mut scratch, problem, method, settings, &mut out),
+        // A nested call on the same thread (not made by this crate): its own scratch space.
+        Err(_) => solve_with(&mut None, problem, method, settings, &mut out),
+    })?;
     Ok(out)
+}
+
+thread_local! {
+    /// The scratch space of [`distribute`] on this thread (`Workspace<D>` of the last task
+    /// dimension), reused between calls.
+    static SCRATCH: RefCell<Option<Box<dyn Any + Send>>> = const { RefCell::new(None) };
 }
 
 /// A reusable solver: validated [`Settings`] (the immutable model) plus scratch space and a

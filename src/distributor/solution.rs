@@ -278,7 +278,9 @@ pub(crate) fn finish_into<D: DimName>(
     // Everything that does not depend on the forces first (it can overlap with the end of
     // the solve), then the per-arm loop.
     out.notes.clear();
-    out.notes.extend(sol.notes.drain(..).map(Cow::Owned));
+    if !sol.notes.is_empty() {
+        out.notes.extend(sol.notes.drain(..).map(Cow::Owned));
+    }
     if problem.has_caps() && !method.enforces_caps() {
         out.notes.push(Cow::Borrowed("this method ignores power caps"));
     }
@@ -288,8 +290,11 @@ pub(crate) fn finish_into<D: DimName>(
     if sol.cap_scale_needed.is_some_and(|s| !s.is_finite()) {
         out.notes.push(Cow::Borrowed("no common cap scale makes the caps feasible (s* is infinite)"));
     }
-    out.power_caps.clear();
-    out.power_caps.extend(arms.iter().map(|a| a.power_cap));
+    // (Assignments into a resized vector: cheaper than a generic `extend` for a few arms.)
+    out.power_caps.resize(n_arms, None);
+    for (c, a) in out.power_caps.iter_mut().zip(arms) {
+        *c = a.power_cap;
+    }
     out.multipliers.power_caps.clear();
     out.multipliers.power_caps.extend_from_slice(&sol.cap_multipliers);
     out.multipliers.torque_limits =
@@ -366,7 +371,7 @@ pub(crate) fn finish_into<D: DimName>(
     let equality = &mut out.multipliers.equality;
     equality.clear();
     match (&sol.equality_multiplier, method) {
-        (Some(nu), _) => equality.extend(nu.iter().copied()),
+        (Some(nu), _) => equality.extend_from_slice(nu.as_slice()),
         (None, Method::Equal) => {}
         (None, _) => {
             // Stationarity 2 (1 + lambda_k) A_k f_k + nu = 0 holds for every arm at an optimum;
@@ -376,7 +381,7 @@ pub(crate) fn finish_into<D: DimName>(
                 let s = -2.0 * (1.0 + sol.cap_multipliers[k]) / n_arms as f64;
                 nu += (&reduced.a[k] * &sol.f[k]) * s;
             }
-            equality.extend(nu.iter().copied());
+            equality.extend_from_slice(nu.as_slice());
         }
     }
     super::internal::internal_wrenches_into(problem, &out.wrenches, internal_length, &mut out.internal_wrench);
