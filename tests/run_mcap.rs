@@ -248,3 +248,54 @@ fn a_full_disk_is_reported_not_swallowed() {
     let reason = summary["reason"].as_str().unwrap();
     assert!(reason.contains("No space left") && reason.contains("run.mcap"), "{reason}");
 }
+
+/// Every plot path and 3D topic of `foxglove/layout.json` exists in a real recording (topic
+/// and JSON field), so the shipped layout shows data.
+#[test]
+fn the_shipped_foxglove_layout_points_at_recorded_fields() {
+    let dir = out_dir("layout");
+    let out = run_circle(&dir, 0.2);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read(&dir.join("run.mcap"));
+    let layout: serde_json::Value = serde_json::from_slice(&std::fs::read(root().join("foxglove/layout.json")).unwrap()).unwrap();
+    let panels = layout["configById"].as_object().unwrap();
+    let mut checked = 0;
+    for (id, cfg) in panels {
+        if id.starts_with("3D!") {
+            for topic in cfg["topics"].as_object().unwrap().keys() {
+                assert!(r.counts.contains_key(topic), "3D topic {topic} is not recorded");
+                checked += 1;
+            }
+        }
+        if let Some(paths) = cfg["paths"].as_array() {
+            for p in paths {
+                let value = p["value"].as_str().unwrap();
+                let (topic, field) = value.split_once('.').unwrap();
+                let msgs = r.json.get(topic).unwrap_or_else(|| panic!("plot path {value}: topic not recorded"));
+                assert!(msgs[0].1.get(field).is_some(), "plot path {value}: no field `{field}`");
+                checked += 1;
+            }
+        }
+    }
+    // The layout's tree names only panels that are configured.
+    fn leaves(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::String(s) => out.push(s.clone()),
+            serde_json::Value::Object(m) => {
+                for k in ["first", "second"] {
+                    if let Some(c) = m.get(k) {
+                        leaves(c, out);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut names = Vec::new();
+    leaves(&layout["layout"], &mut names);
+    assert_eq!(names.len(), panels.len());
+    for n in &names {
+        assert!(panels.contains_key(n), "layout names unknown panel {n}");
+    }
+    assert!(checked >= 15, "only {checked} references checked");
+}

@@ -150,7 +150,8 @@ fn ellipsoid_axes(q: &Matrix3<f64>, level: f64) -> Option<(Matrix3<f64>, [f64; 3
 
 impl Observer for McapObserver {
     fn start(&mut self, plan: &RunPlan, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError> {
-        let mut rec = Recorder::create(&self.path, RecordOptions::default())?;
+        // zstd level 1: about half the compression time of the default level 3 for ~10 % larger files.
+        let mut rec = Recorder::create(&self.path, RecordOptions { compression_level: 1, ..RecordOptions::default() })?;
         let model = data.model();
         let lay = plan.scene.layout();
         self.planar = lay.task.dim() == 3;
