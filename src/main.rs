@@ -276,6 +276,11 @@ fn run_experiment(
         if !(d.is_finite() && d > 0.0) {
             anyhow::bail!("--duration {d}: must be a number of seconds greater than zero");
         }
+        if let Some(dt) = exp.spec.timestep
+            && dt > d
+        {
+            anyhow::bail!("--duration {d}: shorter than the experiment's timestep {dt} s ({})", file.display());
+        }
         exp.spec.duration = d;
     }
     if let Some(m) = method {

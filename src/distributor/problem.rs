@@ -109,10 +109,7 @@ impl Arm {
         if n < m {
             return Err(InputError::Underactuated { arm: arm.into(), joints: n, m });
         }
-        for r in 0..m {
-            let row: Vec<f64> = self.jacobian.row(r).iter().copied().collect();
-            check_finite(Some(arm), &format!("jacobian[{r}]"), &row)?;
-        }
+        check_jacobian(arm, &self.jacobian)?;
         if self.bias.len() != n {
             return Err(InputError::Shape {
                 arm: arm.into(),
@@ -163,6 +160,20 @@ impl Arm {
     }
 }
 
+/// The first non-finite entry of `J_k`, named `jacobian[r][c]` (column-major scan, no
+/// allocation unless there is an error).
+fn check_jacobian(arm: &str, j: &DMatrix<f64>) -> Result<(), InputError> {
+    let m = j.nrows();
+    match j.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(idx) => {
+            let (r, c) = (idx % m, idx / m);
+            let field = if j.ncols() > 1 { format!("jacobian[{r}][{c}]") } else { format!("jacobian[{r}]") };
+            Err(InputError::NotFinite { arm: Some(arm.to_owned()), field, value: j[(r, c)] })
+        }
+    }
+}
+
 /// Length of a grasp point for task dimension `m`: 3 (spatial), 2 (planar), 0 (undefined).
 pub fn grasp_point_len(m: usize) -> usize {
     match m {
@@ -204,6 +215,43 @@ impl Problem {
         }
         let names = arms.iter().map(|a| a.name.clone()).collect();
         Ok(Problem { object_wrench, arms, names })
+    }
+
+    /// Overwrite the terms that change every control step, in place and without allocating:
+    /// `w_obj` from `object_wrench` (m entries), then `fill(k, J_k, C_k, grasp_point_k)` for
+    /// every arm, writing into the existing storage (shapes cannot change; the grasp point is
+    /// `Some` only when the arm was built with one). Names, caps, limits and weights stay.
+    /// Every number written is then checked to be finite.
+    ///
+    /// # Errors
+    /// [`InputError::Shape`] when `object_wrench` has the wrong length; [`InputError::NotFinite`]
+    /// naming the arm and entry. The problem then holds the partly updated values and must
+    /// not be solved.
+    pub fn update_terms(
+        &mut self,
+        object_wrench: &[f64],
+        mut fill: impl FnMut(usize, &mut DMatrix<f64>, &mut DVector<f64>, Option<&mut DVector<f64>>),
+    ) -> Result<(), InputError> {
+        let m = self.m();
+        if object_wrench.len() != m {
+            return Err(InputError::Shape {
+                arm: "(object)".into(),
+                field: "object_wrench",
+                expected: format!("{m} entries"),
+                got: format!("{} entries", object_wrench.len()),
+            });
+        }
+        self.object_wrench.copy_from_slice(object_wrench);
+        check_finite(None, "object_wrench", self.object_wrench.as_slice())?;
+        for (k, arm) in self.arms.iter_mut().enumerate() {
+            fill(k, &mut arm.jacobian, &mut arm.bias, arm.grasp_point.as_mut());
+            check_jacobian(&arm.name, &arm.jacobian)?;
+            check_finite(Some(&arm.name), "bias", arm.bias.as_slice())?;
+            if let Some(p) = &arm.grasp_point {
+                check_finite(Some(&arm.name), "grasp_point", p.as_slice())?;
+            }
+        }
+        Ok(())
     }
 
     /// Task dimension m (6 spatial, 3 planar).

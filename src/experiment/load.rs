@@ -58,7 +58,8 @@ impl Experiment {
     pub fn parse(file: &Path, text: String) -> Result<Experiment, ExperimentError> {
         let spec: ExperimentSpec = serde_yaml::from_str(&text).map_err(|e| {
             let (line, column) = e.location().map_or((1, 1), |l| (l.line(), l.column()));
-            ExperimentError::Parse { file: file.to_owned(), line, column, message: e.to_string() }
+            let (line, column, message) = refine_position(&text, line, column, &e.to_string());
+            ExperimentError::Parse { file: file.to_owned(), line, column, message }
         })?;
         let exp = Experiment { file: file.to_owned(), text, spec };
         exp.check()?;
@@ -180,6 +181,39 @@ impl Experiment {
         }
         Ok(())
     }
+}
+
+/// serde_yaml's position of an unknown or duplicate key is sometimes the start of the
+/// enclosing document (inside internally tagged enums such as `trajectory`, and for duplicate
+/// top-level keys). Point at the key itself instead, and drop the message's own
+/// "at line L column C" suffix (the error prints the position in front).
+fn refine_position(text: &str, line: usize, column: usize, message: &str) -> (usize, usize, String) {
+    let message = match message.rfind(" at line ") {
+        Some(i) if message[i..].contains(" column ") => message[..i].to_owned(),
+        _ => message.to_owned(),
+    };
+    let key = ["unknown field `", "duplicate field `"].iter().find_map(|p| {
+        let rest = &message[message.find(p)? + p.len()..];
+        Some((rest[..rest.find('`')?].to_owned(), p.starts_with("duplicate")))
+    });
+    let Some((key, duplicate)) = key else { return (line, column, message) };
+    let hits = super::locate::key_positions(text, &key);
+    if hits.iter().any(|p| p.line == line) && !duplicate {
+        return (line, column, message);
+    }
+    let pick = if duplicate { hits.get(1) } else { hits.iter().find(|p| p.line >= line).or(hits.first()) };
+    let Some(p) = pick else { return (line, column, message) };
+    // Name the top-level block the key sits in when serde lost the path.
+    let lines: Vec<&str> = text.lines().take(p.line).collect();
+    let top = lines.iter().rev().find_map(|l| {
+        let t = l.trim_end();
+        (!t.is_empty() && !t.starts_with([' ', '#', '-'])).then(|| t.split(':').next().unwrap_or("").to_owned())
+    });
+    let message = match top {
+        Some(top) if p.column > 1 && !message.starts_with(&top) => format!("{top}: {message}"),
+        _ => message,
+    };
+    (p.line, p.column, message)
 }
 
 /// The symmetric 3x3 inertia of `[ixx, iyy, izz, ixy, ixz, iyz]`.

@@ -47,6 +47,15 @@ fn key_column(line: &str, key: &str) -> Option<usize> {
     None
 }
 
+/// Every line where `key` starts a mapping entry (block or `- key:` style), in file order.
+pub fn key_positions(text: &str, key: &str) -> Vec<Position> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !is_blank_or_comment(l))
+        .filter_map(|(i, l)| key_column(l, key).map(|c| Position { line: i + 1, column: c + 1 }))
+        .collect()
+}
+
 fn starts_item(line: &str) -> bool {
     line.trim_start().starts_with("- ")
 }

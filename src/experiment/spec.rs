@@ -75,13 +75,38 @@ pub struct ObjectSpec {
 }
 
 /// A number for every joint, or one list of n_k numbers.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum PerJoint {
     /// The same value for every joint.
     All(f64),
     /// One value per joint, in joint order.
     Each(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for PerJoint {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = PerJoint;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number (for every joint) or a list of numbers (one per joint)")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<PerJoint, E> {
+                Ok(PerJoint::All(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<PerJoint, E> {
+                Ok(PerJoint::All(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<PerJoint, E> {
+                Ok(PerJoint::All(v as f64))
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, seq: A) -> Result<PerJoint, A::Error> {
+                Vec::<f64>::deserialize(de::value::SeqAccessDeserializer::new(seq)).map(PerJoint::Each)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl PerJoint {
@@ -235,7 +260,7 @@ impl<'de> Deserialize<'de> for Feedback {
                 }
             }
             fn visit_unit<E: de::Error>(self) -> Result<Feedback, E> {
-                Ok(Feedback::None)
+                Err(E::custom("`feedback:` is empty: write `feedback: none` for pure feed-forward, or give `position: {kp, kd}` and `orientation: {kp, kd}`"))
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Feedback, A::Error> {
                 let pd = PdSpec::deserialize(de::value::MapAccessDeserializer::new(map))?;

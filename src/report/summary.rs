@@ -208,7 +208,8 @@ pub struct RunSummary {
     pub experiment: String,
     pub scene: String,
     pub status: RunStatus,
-    /// Why the run stopped early (absent when completed).
+    /// Why the run stopped early, or a remark on a completed run (actuator clamping); absent
+    /// when there is nothing to say.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
     /// Sim time (s) at which it stopped early.

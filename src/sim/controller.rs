@@ -84,6 +84,7 @@ pub struct Controller {
     /// `w_obj` (m).
     pub object_wrench: DVector<f64>,
     null_damping: f64,
+    problem: Option<Problem>,
 }
 
 impl Controller {
@@ -108,7 +109,7 @@ impl Controller {
                 }
             })
             .collect();
-        Controller { choice, native, states, arms, object_wrench: DVector::zeros(m), null_damping }
+        Controller { choice, native, states, arms, object_wrench: DVector::zeros(m), null_damping, problem: None }
     }
 
     /// The native model in use.
@@ -221,25 +222,46 @@ impl Controller {
         Ok(())
     }
 
-    /// The distribution problem of this step.
+    /// Set the distribution problem of this step: built on the first call, then updated in place
+    /// ([`Problem::update_terms`], no allocation).
     ///
     /// # Errors
     /// [`InputError`] (a non-finite term), naming the arm and field.
-    pub fn problem(&self, plans: &[ArmPlan]) -> Result<Problem, InputError> {
-        let arms = self
-            .arms
-            .iter()
-            .zip(plans)
-            .map(|(t, p)| {
-                let mut a = distributor::Arm::new(p.name.clone(), t.jacobian.clone(), DVector::from_column_slice(&t.bias));
-                a.power_cap = p.power_cap;
-                a.torque_limit = p.torque_limit.as_ref().map(|v| DVector::from_column_slice(v));
-                a.weight = p.weight.as_ref().map(|v| DVector::from_column_slice(v));
-                a.grasp_point = Some(DVector::from_column_slice(&t.grasp_point));
-                a
-            })
-            .collect();
-        Problem::new(self.object_wrench.clone(), arms)
+    pub fn update_problem(&mut self, plans: &[ArmPlan]) -> Result<(), InputError> {
+        if self.problem.is_none() {
+            let arms = self
+                .arms
+                .iter()
+                .zip(plans)
+                .map(|(t, p)| {
+                    let mut a = distributor::Arm::new(p.name.clone(), t.jacobian.clone(), DVector::from_column_slice(&t.bias));
+                    a.power_cap = p.power_cap;
+                    a.torque_limit = p.torque_limit.as_ref().map(|v| DVector::from_column_slice(v));
+                    a.weight = p.weight.as_ref().map(|v| DVector::from_column_slice(v));
+                    a.grasp_point = Some(DVector::from_column_slice(&t.grasp_point));
+                    a
+                })
+                .collect();
+            self.problem = Some(Problem::new(self.object_wrench.clone(), arms)?);
+        } else if let Some(p) = self.problem.as_mut() {
+            let arms = &self.arms;
+            p.update_terms(self.object_wrench.as_slice(), |k, j, c, g| {
+                j.copy_from(&arms[k].jacobian);
+                c.copy_from_slice(&arms[k].bias);
+                if let Some(g) = g {
+                    g.copy_from_slice(&arms[k].grasp_point);
+                }
+            })?;
+        }
+        Ok(())
+    }
+
+    /// The problem of the last [`Controller::update_problem`].
+    ///
+    /// # Panics
+    /// Before the first successful update.
+    pub fn problem(&self) -> &Problem {
+        self.problem.as_ref().expect("update_problem first")
     }
 }
 

@@ -219,17 +219,18 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         let terms = ctl
             .compute(lay, data.qpos(), data.qvel(), &pose, &twist, &accel, &mut oracle, &mut scratch)
             .and_then(|()| ctl.native_object_wrench(lay, &motion))
-            .and_then(|()| Ok(ctl.problem(&plan.arms)?));
-        let problem = match terms {
-            Ok(p) => p,
+            .and_then(|()| Ok(ctl.update_problem(&plan.arms)?));
+        match terms {
+            Ok(()) => {}
             Err(e) => {
                 stop = Some(Stop { status: RunStatus::Failed, reason: format!("controller at t = {t:.4} s: {e}") });
                 stopped_at = Some(t);
                 break;
             }
         };
+        let problem = ctl.problem();
         let t0 = Instant::now();
-        let solved = distributor.solve(&problem, method);
+        let solved = distributor.solve(problem, method);
         let ns = t0.elapsed().as_nanos() as u64;
         let d = match solved {
             Ok(d) => d,
@@ -286,7 +287,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         }
         if record {
             let d = d.expect("recorded tick keeps its distribution");
-            match measure(plan, &data, &mut oracle, &mut ctl, &d, &qpos0, &qvel0, &accel, &pose, &mut qacc_cmd, &mut ticks, &mut acc) {
+            match measure(plan, &data, &mut oracle, &ctl, &d, &qpos0, &qvel0, &accel, &pose, &mut qacc_cmd, &mut ticks, &mut acc) {
                 Ok((wrench_err, obj_err)) => {
                     if let Some(obs) = observer.as_deref_mut() {
                         let tick = Tick {
@@ -297,7 +298,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
                             qacc: data.qacc(),
                             qacc_warmstart: &warm0,
                             qacc_cmd: &qacc_cmd,
-                            problem: &problem,
+                            problem,
                             ctrl: data.ctrl(),
                             arms: &ticks,
                             distribution: &d,
@@ -431,8 +432,8 @@ fn settle(
         ctl.compute(lay, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
             .and_then(|()| ctl.native_object_wrench(lay, &motion))
             .map_err(|e| format!("controller while settling: {e}"))?;
-        let problem = ctl.problem(&plan.arms).map_err(|e| format!("controller while settling: {e}"))?;
-        let d = distributor.solve(&problem, spec.distributor.method).map_err(|e| format!("distributor while settling: {e}"))?;
+        ctl.update_problem(&plan.arms).map_err(|e| format!("controller while settling: {e}"))?;
+        let d = distributor.solve(ctl.problem(), spec.distributor.method).map_err(|e| format!("distributor while settling: {e}"))?;
         if d.status == Status::Singular {
             return Err("distributor singular while settling".into());
         }
@@ -453,7 +454,7 @@ fn measure(
     plan: &RunPlan,
     data: &MjData<Box<MjModel>>,
     oracle: &mut Oracle,
-    ctl: &mut Controller,
+    ctl: &Controller,
     d: &Distribution,
     qpos: &[f64],
     qvel: &[f64],

@@ -160,9 +160,15 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     let mut arms = Vec::with_capacity(lay.arms.len());
     for a in &lay.arms {
         let n = a.n_joints();
-        let key = if spec.arms.contains_key(&a.name) { a.name.clone() } else { "all".to_owned() };
-        let s: ArmSettings = spec.arms.get(&a.name).map_or_else(|| all.clone(), |own| own.over(&all));
+        let own = spec.arms.get(&a.name);
+        let s: ArmSettings = own.map_or_else(|| all.clone(), |own| own.over(&all));
         let expand = |what: &str, v: &Option<crate::experiment::spec::PerJoint>| -> Result<Option<Vec<f64>>, SetupError> {
+            // Blame the block the value came from: the arm's own, else `all`.
+            let set_here = own.is_some_and(|o| match what {
+                "torque_limit" => o.torque_limit.is_some(),
+                _ => o.weight.is_some(),
+            });
+            let key = if set_here { a.name.as_str() } else { "all" };
             match v {
                 None => Ok(None),
                 Some(p) => p.expand(n).map(Some).ok_or_else(|| {
@@ -215,7 +221,11 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
 }
 
 fn trajectory_error(exp: &Experiment, e: &TrajectoryError) -> SetupError {
-    exp.invalid(e.field().to_owned(), e.to_string()).into()
+    // The message starts with the field in backquotes; the error prints the field already.
+    let field = e.field().to_owned();
+    let msg = e.to_string();
+    let msg = msg.strip_prefix(&format!("`{field}` ")).map_or_else(|| msg.clone(), str::to_owned);
+    exp.invalid(field, msg).into()
 }
 
 /// The drive of actuator `id`, or why it is not a plain motor.
