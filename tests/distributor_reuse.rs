@@ -256,3 +256,32 @@ fn warm_closed_form_solves_do_not_allocate() {
         }
     }
 }
+
+/// `report_cap_scale: false` leaves s* out where the caps do not bind (and only there), with
+/// the same distribution.
+#[test]
+fn report_cap_scale_false_skips_s_star_only_when_caps_do_not_bind() {
+    use coload::distributor::{Arm, Method, Problem, Settings};
+    use nalgebra::{DMatrix, DVector};
+    let arm = |name: &str, cap: f64| {
+        Arm::new(name, DMatrix::identity(3, 3) * 1.5, DVector::from_vec(vec![0.1, -0.2, 0.3])).with_power_cap(cap)
+    };
+    let w = DVector::from_vec(vec![1.0, 2.0, -1.0]);
+    let loose = Problem::new(w.clone(), vec![arm("a0", 100.0), arm("a1", 100.0), arm("a2", 100.0)]).unwrap();
+    let tight = Problem::new(w, vec![arm("a0", 100.0), arm("a1", 0.3), arm("a2", 100.0)]).unwrap();
+    let mut on = Distributor::new(Settings::default()).unwrap();
+    let mut off = Distributor::new(Settings { report_cap_scale: false, ..Settings::default() }).unwrap();
+    for m in [Method::Dual, Method::Socp] {
+        let a = on.solve(&loose, m).unwrap().clone();
+        let b = off.solve(&loose, m).unwrap().clone();
+        assert!(a.cap_scale_needed.is_some(), "{m}: s* reported by default");
+        assert!(b.cap_scale_needed.is_none(), "{m}: s* skipped when not needed");
+        assert!((&a.wrenches - &b.wrenches).amax() < 1e-9, "{m}: same distribution");
+    }
+    // Binding caps: dual needs s* for feasibility and reports it either way.
+    let a = on.solve(&tight, Method::Dual).unwrap().clone();
+    let b = off.solve(&tight, Method::Dual).unwrap().clone();
+    assert!(a.powers[1] <= 0.3 * (1.0 + 1e-6), "cap binds: {}", a.powers[1]);
+    assert_eq!(a.cap_scale_needed.is_some(), b.cap_scale_needed.is_some());
+    assert!((&a.wrenches - &b.wrenches).amax() < 1e-9);
+}

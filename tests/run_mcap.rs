@@ -93,7 +93,7 @@ fn every_channel_reads_back_with_the_right_schema_and_rate() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let file = dir.join("run.mcap");
     let r = read(&file);
-    let foxglove = [("/tf", "foxglove.FrameTransforms", 120), ("/scene/static", "foxglove.SceneUpdate", 2), ("/viz/ellipsoids", "foxglove.SceneUpdate", 200), ("/viz/wrenches", "foxglove.SceneUpdate", 200)];
+    let foxglove = [("/tf", "foxglove.FrameTransforms", 120), ("/scene/static", "foxglove.SceneUpdate", 2), ("/viz/ellipsoids", "foxglove.SceneUpdate", 100), ("/viz/wrenches", "foxglove.SceneUpdate", 100)];
     for (topic, schema, n) in foxglove {
         assert_eq!(r.schemas[topic], (schema.to_owned(), "protobuf".to_owned()), "{topic}");
         assert_eq!(r.counts[topic], n, "{topic}");

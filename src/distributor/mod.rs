@@ -290,7 +290,7 @@ fn run<D: DimName>(
             sol.cap_scale_needed = sol.cap_scale_needed.or(b.cap_scale_needed);
             sol.notes.push(solution::BALANCED_FALLBACK_NOTE.into());
         }
-        if sol.cap_scale_needed.is_none() {
+        if sol.cap_scale_needed.is_none() && settings.report_cap_scale {
             sol.cap_scale_needed = balanced::cap_scale_with(reduced, settings, phi);
         }
     }

@@ -120,6 +120,11 @@ pub struct Settings {
     /// Characteristic length rho (m) of the internal-wrench metric (see `internal.rs`):
     /// how moments are shared between force couples and pure moments. Default 1.
     pub internal_length: f64,
+    /// Report `cap_scale_needed` (s*) on every capped result. Default true. With false, s* is
+    /// reported only when the method computes it anyway (binding or infeasible caps), which
+    /// saves a Newton solve per call when the caps do not bind; the control loop of
+    /// `coload run` uses false between recorded ticks.
+    pub report_cap_scale: bool,
 }
 
 impl Default for Settings {
@@ -130,6 +135,7 @@ impl Default for Settings {
             max_iterations: 200,
             paper_max_arms: 12,
             internal_length: 1.0,
+            report_cap_scale: true,
         }
     }
 }

@@ -6,6 +6,8 @@
 //! - [`foxglove`]: builders of Foxglove messages (frame transforms, body geometry, ellipsoids,
 //!   force arrows); the one place that maps MuJoCo `[w, x, y, z]` quaternions to Foxglove's
 //!   `{x, y, z, w}`.
+//! - [`background`]: a writer thread for a [`Recorder`] (the producer encodes, the thread
+//!   compresses and writes).
 //! - [`inspect()`]: what a recording holds and whether it was finished.
 //! - [`recover()`]: repairs the file of a killed run (keeps every complete chunk).
 //!
@@ -35,6 +37,7 @@
 //! # Ok::<(), coload::record::RecordError>(())
 //! ```
 
+pub mod background;
 pub mod error;
 mod finite;
 pub mod foxglove;

@@ -89,8 +89,9 @@ pub struct RecordStats {
 #[derive(Debug, Clone, PartialEq)]
 enum Kind {
     Json,
-    /// Protobuf with this official schema name (`foxglove.FrameTransforms`).
-    Foxglove(String),
+    /// Protobuf with this official schema name (`foxglove.FrameTransforms`) and the Rust type
+    /// that encodes it (compared on every write; cheaper than rebuilding the schema).
+    Foxglove(String, &'static str),
 }
 
 #[derive(Debug)]
@@ -115,6 +116,8 @@ pub struct Recorder {
     /// Log time of the last message written, ns.
     last_log_time: Option<u64>,
     time_range: Option<(u64, u64)>,
+    /// Reused serialisation buffer of `write_json` / `write_foxglove`.
+    scratch: Vec<u8>,
 }
 
 /// Record framing: opcode (1) + length (8).
@@ -160,6 +163,7 @@ impl Recorder {
             chunk_bytes: 0,
             last_log_time: None,
             time_range: None,
+            scratch: Vec::with_capacity(4096),
         })
     }
 
@@ -202,7 +206,7 @@ impl Recorder {
             return Err(self.channel_error(topic, "the message type has no schema"));
         };
         let encoding = T::get_message_encoding();
-        let kind = Kind::Foxglove(schema.name.clone());
+        let kind = Kind::Foxglove(schema.name.clone(), std::any::type_name::<T>());
         self.add_channel(topic, &schema.name, &schema.encoding, &schema.data, &encoding, kind)
     }
 
@@ -245,28 +249,30 @@ impl Recorder {
         log_time_ns: u64,
         value: &T,
     ) -> Result<(), RecordError> {
-        let topic = self.check_channel(channel, &Kind::Json)?;
-        self.check_order(&topic, log_time_ns)?;
-        match first_non_finite(value) {
-            Ok(None) => {}
-            Ok(Some(at)) => {
-                return Err(RecordError::NonFinite {
-                    path: self.path.clone(),
-                    topic,
-                    field: at.field,
-                    value: at.value,
-                });
-            }
-            Err(reason) => {
-                return Err(RecordError::Encode { path: self.path.clone(), topic, reason });
-            }
+        self.check_channel(channel, None)?;
+        self.check_order(channel, log_time_ns)?;
+        let mut data = std::mem::take(&mut self.scratch);
+        let result = match encode_json(value, &mut data) {
+            Ok(()) => self.write_raw(channel, log_time_ns, &data),
+            Err(problem) => Err(problem.into_error(&self.path, self.topic(channel))),
+        };
+        self.scratch = data;
+        result
+    }
+
+    /// Writes an already encoded message (JSON from [`encode_json`], or a Foxglove message's
+    /// protobuf bytes) on `channel` at `log_time_ns`: the path of a writer thread
+    /// ([`crate::record::background`]) whose producer encodes and checks the values.
+    ///
+    /// # Errors
+    /// [`RecordError::OutOfOrder`], [`RecordError::Channel`] for an unknown channel; I/O
+    /// errors.
+    pub fn write_encoded(&mut self, channel: ChannelId, log_time_ns: u64, data: &[u8]) -> Result<(), RecordError> {
+        if !self.channels.contains_key(&channel.0) {
+            return Err(self.channel_error(&format!("#{}", channel.0), "no such channel in this recorder"));
         }
-        let data = serde_json::to_vec(value).map_err(|e| RecordError::Encode {
-            path: self.path.clone(),
-            topic: topic.clone(),
-            reason: e.to_string(),
-        })?;
-        self.write_raw(channel, log_time_ns, &data)
+        self.check_order(channel, log_time_ns)?;
+        self.write_raw(channel, log_time_ns, data)
     }
 
     /// Writes one Foxglove message on `channel` (made by [`Recorder::foxglove_channel`] with
@@ -281,16 +287,16 @@ impl Recorder {
         log_time_ns: u64,
         message: &T,
     ) -> Result<(), RecordError> {
-        let schema_name = T::get_schema().map(|s| s.name).unwrap_or_default();
-        let topic = self.check_channel(channel, &Kind::Foxglove(schema_name))?;
-        self.check_order(&topic, log_time_ns)?;
-        let mut data = Vec::with_capacity(message.encoded_len().unwrap_or(256));
-        message.encode(&mut data).map_err(|e| RecordError::Encode {
-            path: self.path.clone(),
-            topic,
-            reason: e.to_string(),
-        })?;
-        self.write_raw(channel, log_time_ns, &data)
+        self.check_channel(channel, Some(std::any::type_name::<T>()))?;
+        self.check_order(channel, log_time_ns)?;
+        let mut data = std::mem::take(&mut self.scratch);
+        data.clear();
+        let result = match message.encode(&mut data) {
+            Ok(_) => self.write_raw(channel, log_time_ns, &data),
+            Err(e) => Err(RecordError::Encode { path: self.path.clone(), topic: self.topic(channel), reason: e.to_string() }),
+        };
+        self.scratch = data;
+        result
     }
 
     /// Writes a metadata record `name` with string entries (run settings, versions, seeds).
@@ -372,33 +378,32 @@ impl Recorder {
         }
     }
 
-    /// The topic of `channel` if it exists and is of kind `want`.
-    fn check_channel(&self, channel: ChannelId, want: &Kind) -> Result<String, RecordError> {
-        let Some(info) = self.channels.get(&channel.0) else {
-            return Err(
-                self.channel_error(&format!("#{}", channel.0), "no such channel in this recorder")
-            );
-        };
-        if &info.kind != want {
-            let reason = match (&info.kind, want) {
-                (Kind::Json, _) => "is a JSON channel: use write_json".to_string(),
-                (Kind::Foxglove(name), Kind::Json) => {
-                    format!("is a Foxglove `{name}` channel: use write_foxglove")
-                }
-                (Kind::Foxglove(name), Kind::Foxglove(got)) => {
-                    format!("carries `{name}`, not `{got}`")
-                }
-            };
-            return Err(self.channel_error(&info.topic, &reason));
-        }
-        Ok(info.topic.clone())
+    /// The topic of `channel` (for error messages).
+    fn topic(&self, channel: ChannelId) -> String {
+        self.channels.get(&channel.0).map_or_else(|| format!("#{}", channel.0), |c| c.topic.clone())
     }
 
-    fn check_order(&self, topic: &str, log_time_ns: u64) -> Result<(), RecordError> {
+    /// `channel` exists and is of the wanted kind: JSON (`foxglove_type` None) or the
+    /// Foxglove channel of the Rust type `foxglove_type`. Allocates only on error.
+    fn check_channel(&self, channel: ChannelId, foxglove_type: Option<&'static str>) -> Result<(), RecordError> {
+        let Some(info) = self.channels.get(&channel.0) else {
+            return Err(self.channel_error(&format!("#{}", channel.0), "no such channel in this recorder"));
+        };
+        let reason = match (&info.kind, foxglove_type) {
+            (Kind::Json, None) => return Ok(()),
+            (Kind::Foxglove(_, ty), Some(want)) if *ty == want => return Ok(()),
+            (Kind::Json, Some(_)) => "is a JSON channel: use write_json".to_string(),
+            (Kind::Foxglove(name, _), None) => format!("is a Foxglove `{name}` channel: use write_foxglove"),
+            (Kind::Foxglove(name, _), Some(got)) => format!("carries `{name}`, not `{got}`"),
+        };
+        Err(self.channel_error(&info.topic, &reason))
+    }
+
+    fn check_order(&self, channel: ChannelId, log_time_ns: u64) -> Result<(), RecordError> {
         match self.last_log_time {
             Some(previous_ns) if log_time_ns < previous_ns => Err(RecordError::OutOfOrder {
                 path: self.path.clone(),
-                topic: topic.to_string(),
+                topic: self.topic(channel),
                 log_time_ns,
                 previous_ns,
             }),
@@ -412,7 +417,6 @@ impl Recorder {
         log_time_ns: u64,
         data: &[u8],
     ) -> Result<(), RecordError> {
-        let path = self.path.clone();
         let count = self.channels.get(&channel.0).map_or(0, |c| c.count);
         let header = mcap::records::MessageHeader {
             channel_id: channel.0,
@@ -422,9 +426,9 @@ impl Recorder {
             publish_time: log_time_ns,
         };
         let writer = self.writer.as_mut().expect("checked by check_channel's caller");
-        writer
-            .write_to_known_channel(&header, data)
-            .map_err(|e| RecordError::from_mcap(&path, e))?;
+        if let Err(e) = writer.write_to_known_channel(&header, data) {
+            return Err(RecordError::from_mcap(&self.path, e));
+        }
         let info = self.channels.get_mut(&channel.0).expect("checked by check_channel");
         info.count += 1;
         self.last_log_time = Some(log_time_ns);
@@ -443,6 +447,45 @@ impl Recorder {
         }
         Ok(())
     }
+}
+
+/// Why a value cannot be written as JSON.
+#[derive(Debug, Clone, PartialEq)]
+pub enum JsonProblem {
+    /// A NaN or infinite number at this field path.
+    NonFinite { field: String, value: f64 },
+    /// serde could not serialise the value.
+    Encode(String),
+}
+
+impl JsonProblem {
+    /// The [`RecordError`] of this problem on `topic` of the file `path`.
+    pub fn into_error(self, path: &Path, topic: String) -> RecordError {
+        match self {
+            JsonProblem::NonFinite { field, value } => RecordError::NonFinite { path: path.to_owned(), topic, field, value },
+            JsonProblem::Encode(reason) => RecordError::Encode { path: path.to_owned(), topic, reason },
+        }
+    }
+}
+
+/// Serialise `value` as JSON into `out` (cleared first), refusing NaN and infinities (which
+/// serde_json would write as `null`). Only a message with a `null` in it can hold one, so
+/// only then does the slower walk of [`first_non_finite`] run to tell a real `None` from a
+/// non-finite number.
+///
+/// # Errors
+/// [`JsonProblem`] naming the field.
+pub fn encode_json<T: Serialize + ?Sized>(value: &T, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
+    out.clear();
+    serde_json::to_writer(&mut *out, value).map_err(|e| JsonProblem::Encode(e.to_string()))?;
+    if memchr::memmem::find(out, b"null").is_some() {
+        match first_non_finite(value) {
+            Ok(None) => {}
+            Ok(Some(at)) => return Err(JsonProblem::NonFinite { field: at.field, value: at.value }),
+            Err(reason) => return Err(JsonProblem::Encode(reason)),
+        }
+    }
+    Ok(())
 }
 
 impl Drop for Recorder {

@@ -5,8 +5,8 @@
 //! |---|---|---|
 //! | `/tf` | `foxglove.FrameTransforms`: world to every body | `record.visual_rate_hz` |
 //! | `/scene/static` | `foxglove.SceneUpdate`: every body's geoms, frame-locked to the body | once per simulated second |
-//! | `/viz/ellipsoids` | `foxglove.SceneUpdate`: arm force ellipsoids at their grasp points, team ellipsoid at `O` | `record.rate_hz` |
-//! | `/viz/wrenches` | `foxglove.SceneUpdate`: planned (orange) and transmitted (blue) force arrows per arm | `record.rate_hz` |
+//! | `/viz/ellipsoids` | `foxglove.SceneUpdate`: arm force ellipsoids at their grasp points, team ellipsoid at `O` | recorded ticks, thinned to at most `record.visual_rate_hz` |
+//! | `/viz/wrenches` | `foxglove.SceneUpdate`: planned (orange) and transmitted (blue) force arrows per arm | as `/viz/ellipsoids` |
 //! | `/arm/<name>/state` | `coload.ArmState` (JSON) | `record.rate_hz` |
 //! | `/distribution` | `coload.Distribution` (JSON) | `record.rate_hz` |
 //! | `/object` | `coload.Object` (JSON) | `record.rate_hz` |
@@ -31,13 +31,15 @@ use std::path::{Path, PathBuf};
 use foxglove::schemas::{FrameTransforms, SceneEntity, SceneUpdate};
 use mujoco_rs::mujoco_c::_mjtGeomBase as mjtGeomBase;
 use mujoco_rs::prelude::*;
-use nalgebra::{DMatrix, Matrix3, SymmetricEigen};
+use nalgebra::{Matrix3, Matrix6, SymmetricEigen};
 use sha2::{Digest, Sha256};
 
 use super::record_schemas as schemas;
 use super::run::{Observer, ObserverError, Tick};
 use super::run_setup::RunPlan;
 use crate::record::foxglove as fx;
+use crate::record::background::{Background, DEFAULT_QUEUE};
+use crate::record::writer::encode_json;
 use crate::record::{ChannelId, RecordOptions, Recorder};
 use crate::report::summary::RunSummary;
 
@@ -64,22 +66,59 @@ struct Channels {
 /// Records a run to `run.mcap`.
 pub struct McapObserver {
     path: PathBuf,
-    rec: Option<Recorder>,
+    rec: Option<Background>,
     ch: Option<Channels>,
     bodies: Vec<fx::BodyGeoms>,
     frames: Vec<String>,
     last_scene_ns: Option<u64>,
+    last_viz_ns: Option<u64>,
+    arm_topics: Vec<String>,
+    /// Per arm: the entity ids of its ellipsoid, planned and transmitted arrows.
+    viz_ids: Vec<[String; 3]>,
+    viz_period_ns: u64,
+    half_step_ns: u64,
     planar: bool,
 }
 
 impl McapObserver {
     /// A recorder that will write `path` when the run starts.
     pub fn new(path: impl AsRef<Path>) -> McapObserver {
-        McapObserver { path: path.as_ref().to_owned(), rec: None, ch: None, bodies: Vec::new(), frames: Vec::new(), last_scene_ns: None, planar: false }
+        McapObserver {
+            path: path.as_ref().to_owned(),
+            rec: None,
+            ch: None,
+            bodies: Vec::new(),
+            frames: Vec::new(),
+            last_scene_ns: None,
+            last_viz_ns: None,
+            arm_topics: Vec::new(),
+            viz_ids: Vec::new(),
+            viz_period_ns: 0,
+            half_step_ns: 0,
+            planar: false,
+        }
     }
 
-    fn rec(&mut self) -> Result<&mut Recorder, ObserverError> {
+    fn rec(&mut self) -> Result<&mut Background, ObserverError> {
         self.rec.as_mut().ok_or_else(|| "the recorder is not open".into())
+    }
+
+    /// Encode `value` as JSON (refusing non-finite numbers, naming the field) and queue it.
+    fn json<T: serde::Serialize>(&mut self, ch: ChannelId, topic: &str, t_ns: u64, value: &T) -> Result<(), ObserverError> {
+        let bg = self.rec()?;
+        let mut buf = bg.buffer();
+        if let Err(p) = encode_json(value, &mut buf) {
+            return Err(p.into_error(bg.path(), topic.to_owned()).into());
+        }
+        Ok(bg.send(ch, t_ns, buf)?)
+    }
+
+    /// Encode a Foxglove message (protobuf) and queue it.
+    fn fox<T: foxglove::Encode>(&mut self, ch: ChannelId, t_ns: u64, msg: &T) -> Result<(), ObserverError> {
+        let bg = self.rec()?;
+        let mut buf = bg.buffer();
+        msg.encode(&mut buf).map_err(|e| format!("{}: cannot encode a Foxglove message: {e}", bg.path().display()))?;
+        Ok(bg.send(ch, t_ns, buf)?)
     }
 }
 
@@ -126,7 +165,7 @@ fn sha256_hex(path: &Path) -> String {
 
 /// The force block of a quadratic form as a 3x3 matrix (planar `[fx, fz, my]`: x-z block,
 /// with a tiny y entry so the ellipsoid is drawn flat).
-fn force_block(q: &DMatrix<f64>, planar: bool) -> Matrix3<f64> {
+fn force_block(q: &Matrix6<f64>, planar: bool) -> Matrix3<f64> {
     if planar {
         Matrix3::new(q[(0, 0)], 0.0, q[(0, 1)], 0.0, 1e12, 0.0, q[(1, 0)], 0.0, q[(1, 1)])
     } else {
@@ -155,6 +194,8 @@ impl Observer for McapObserver {
         let model = data.model();
         let lay = plan.scene.layout();
         self.planar = lay.task.dim() == 3;
+        self.viz_period_ns = (1e9 / plan.experiment.spec.record.visual_rate_hz).round() as u64;
+        self.half_step_ns = time_ns(0.5 * plan.dt);
         let ch = Channels {
             tf: rec.foxglove_channel::<FrameTransforms>("/tf")?,
             scene: rec.foxglove_channel::<SceneUpdate>("/scene/static")?,
@@ -184,8 +225,10 @@ impl Observer for McapObserver {
         rec.metadata("coload", meta)?;
         self.bodies = scene_geoms(model);
         self.frames = (1..model.nbody() as usize).map(|b| body_frame(model, b)).collect();
-        self.rec = Some(rec);
+        self.rec = Some(Background::spawn(rec, DEFAULT_QUEUE)?);
         self.ch = Some(ch);
+        self.arm_topics = lay.arms.iter().map(|a| format!("/arm/{}/state", a.name)).collect();
+        self.viz_ids = lay.arms.iter().map(|a| [format!("ellipsoid/{}", a.name), format!("planned/{}", a.name), format!("transmitted/{}", a.name)]).collect();
         Ok(())
     }
 
@@ -195,52 +238,67 @@ impl Observer for McapObserver {
         let ch = self.ch.as_ref().ok_or("the recorder is not open")?;
         let (arms_ch, dist_ch, obj_ch, val_ch, mj_ch, ell_ch, wr_ch) =
             (ch.arms.clone(), ch.distribution, ch.object, ch.validation, ch.mujoco, ch.ellipsoids, ch.wrenches);
-        let rec = self.rec()?;
-        for (k, c) in arms_ch.iter().enumerate() {
-            rec.write_json(*c, t_ns, &schemas::ArmStateMsg::new(tick, k))?;
+        let topics = std::mem::take(&mut self.arm_topics);
+        let arms = arms_ch.iter().enumerate().try_for_each(|(k, c)| self.json(*c, &topics[k], t_ns, &schemas::ArmStateMsg::new(tick, k)));
+        self.arm_topics = topics;
+        arms?;
+        self.json(dist_ch, "/distribution", t_ns, &schemas::DistributionMsg::new(tick))?;
+        self.json(obj_ch, "/object", t_ns, &schemas::ObjectMsg::new(tick))?;
+        self.json(val_ch, "/validation", t_ns, &schemas::ValidationMsg::new(tick))?;
+        self.json(mj_ch, "/mujoco/state", t_ns, &schemas::MujocoStateMsg::new(tick))?;
+        // Force ellipsoids and arrows, at most at the visual rate.
+        if self.last_viz_ns.is_some_and(|last| t_ns + self.half_step_ns < last + self.viz_period_ns) {
+            return Ok(());
         }
-        rec.write_json(dist_ch, t_ns, &schemas::DistributionMsg::new(tick))?;
-        rec.write_json(obj_ch, t_ns, &schemas::ObjectMsg::new(tick))?;
-        rec.write_json(val_ch, t_ns, &schemas::ValidationMsg::new(tick))?;
-        rec.write_json(mj_ch, t_ns, &schemas::MujocoStateMsg::new(tick))?;
-        // Force ellipsoids and arrows.
+        self.last_viz_ns = Some(t_ns);
         let o = tick.pose.pos;
         let p = tick.problem;
         let mut ell: Vec<SceneEntity> = Vec::with_capacity(p.n_arms() + 1);
         let mut arrows: Vec<SceneEntity> = Vec::with_capacity(2 * p.n_arms());
         let m = p.m();
-        let mut team = DMatrix::<f64>::zeros(m, m);
+        // A_k = J_k W_k J_k^T (27) in the top-left m x m block of a 6 x 6 (identity elsewhere,
+        // so inverses and the team sum stay block-diagonal), no heap allocation.
+        let mut team = Matrix6::<f64>::zeros();
         let mut team_ok = true;
         let mut team_level = 0.0;
         for (k, arm) in p.arms().iter().enumerate() {
-            let w = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(arm.joints(), |j, _| arm.weight_of(j)));
-            let a = &arm.jacobian * w * arm.jacobian.transpose();
-            match a.clone().try_inverse() {
-                Some(ai) => team += ai,
+            let j = &arm.jacobian;
+            let mut a = Matrix6::<f64>::identity();
+            for r in 0..m {
+                for c in 0..=r {
+                    let v: f64 = (0..arm.joints()).map(|i| j[(r, i)] * arm.weight_of(i) * j[(c, i)]).sum();
+                    a[(r, c)] = v;
+                    a[(c, r)] = v;
+                }
+            }
+            match a.cholesky() {
+                Some(ch) => team += ch.inverse(),
                 None => team_ok = false,
             }
             let level = arm.power_cap.unwrap_or(tick.arms[k].power);
             team_level += level;
             let g = arm.grasp_point.as_ref().map_or([0.0; 3], |g| if planar { [g[0], 0.0, g[1]] } else { [g[0], g[1], g[2]] });
             let at = [o.x + g[0], o.y + g[1], o.z + g[2]];
-            let name = &p.names()[k];
+            let ids = &self.viz_ids[k];
             if let Some((axes, semi)) = ellipsoid_axes(&force_block(&a, planar), level) {
-                ell.push(fx::ellipsoid_entity(t_ns, &format!("ellipsoid/{name}"), "world", at, &axes, semi, [0.3, 0.7, 1.0, 0.25]));
+                ell.push(fx::ellipsoid_entity(t_ns, &ids[0], "world", at, &axes, semi, [0.3, 0.7, 1.0, 0.25]));
             }
             let f = |v: &[f64]| if planar { [v[0], 0.0, v[1]] } else { [v[0], v[1], v[2]] };
             let planned = f(&tick.arms[k].planned);
             let sent = f(&tick.arms[k].transmitted);
-            arrows.push(fx::arrow_entity(t_ns, &format!("planned/{name}"), "world", at, planned, FORCE_SCALE, [1.0, 0.55, 0.0, 1.0]));
-            arrows.push(fx::arrow_entity(t_ns, &format!("transmitted/{name}"), "world", at, sent, FORCE_SCALE, [0.1, 0.4, 1.0, 0.8]));
+            arrows.push(fx::arrow_entity(t_ns, &ids[1], "world", at, planned, FORCE_SCALE, [1.0, 0.55, 0.0, 1.0]));
+            arrows.push(fx::arrow_entity(t_ns, &ids[2], "world", at, sent, FORCE_SCALE, [0.1, 0.4, 1.0, 0.8]));
         }
         if team_ok
-            && let Some(mi) = team.try_inverse()
-            && let Some((axes, semi)) = ellipsoid_axes(&force_block(&mi, planar), team_level)
+            && let Some(ch) = team.cholesky()
+            && let Some((axes, semi)) = ellipsoid_axes(&force_block(&ch.inverse(), planar), team_level)
         {
+            // The identity padding of each A_k adds N to the unused block of the sum; the
+            // force block (top-left) is not affected.
             ell.push(fx::ellipsoid_entity(t_ns, "ellipsoid/team", "world", [o.x, o.y, o.z], &axes, semi, [0.2, 1.0, 0.4, 0.2]));
         }
-        rec.write_foxglove(ell_ch, t_ns, &fx::entities_update(ell))?;
-        rec.write_foxglove(wr_ch, t_ns, &fx::entities_update(arrows))?;
+        self.fox(ell_ch, t_ns, &fx::entities_update(ell))?;
+        self.fox(wr_ch, t_ns, &fx::entities_update(arrows))?;
         Ok(())
     }
 
@@ -253,14 +311,14 @@ impl Observer for McapObserver {
         let resend = self.last_scene_ns.is_none_or(|last| t_ns >= last + 1_000_000_000);
         if resend {
             let msg = fx::scene_update(t_ns, &self.bodies);
-            self.rec()?.write_foxglove(scene, t_ns, &msg)?;
+            self.fox(scene, t_ns, &msg)?;
             self.last_scene_ns = Some(t_ns);
         }
         let (xpos, xquat) = (data.xpos(), data.xquat());
         let list: Vec<(&str, &str, [f64; 3], [f64; 4])> =
             self.frames.iter().enumerate().map(|(i, f)| ("world", f.as_str(), xpos[i + 1], xquat[i + 1])).collect();
         let msg = fx::frame_transforms(t_ns, &list);
-        self.rec()?.write_foxglove(tf, t_ns, &msg)?;
+        self.fox(tf, t_ns, &msg)?;
         Ok(())
     }
 

@@ -3,7 +3,8 @@
 //! object reference point `O` (the object body's origin); twists `[linear (m/s); angular
 //! (rad/s)]`, wrenches `[force (N); moment (N m)]` (planar scenes: `[fx, fz, my]`); joint
 //! quantities in rad, rad/s, rad/s^2, N m (N for slides); power in the capped units
-//! `tau^T W tau`. Orientations are `{x, y, z, w}` (Foxglove's order).
+//! `tau^T W tau`. Orientations are `{x, y, z, w}` (Foxglove's order). Optional numbers (a
+//! cap, a torque utilisation, `cap_scale_needed`) are left out when absent, never `null`.
 
 use serde::Serialize;
 use serde_json::{Value, json};
@@ -51,10 +52,13 @@ pub struct ArmStateMsg<'a> {
     pub qddot: &'a [f64],
     pub tau: &'a [f64],
     pub power: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub power_cap: Option<f64>,
     /// `power / power_cap`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub utilisation: Option<f64>,
     /// Largest `|tau_j| / limit_j`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub torque_utilisation: Option<f64>,
     pub planned_wrench: &'a [f64],
     pub transmitted_wrench: &'a [f64],
@@ -98,6 +102,7 @@ pub struct DistributionMsg<'a> {
     pub powers: &'a [f64],
     pub multipliers: MultipliersMsg<'a>,
     pub active_set: &'a [String],
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub cap_scale_needed: Option<f64>,
     pub internal_wrench_norm: &'a [f64],
     /// Norm over all arms' internal wrenches.
@@ -260,7 +265,7 @@ fn fixed(n: usize) -> Value {
 }
 
 fn opt_number() -> Value {
-    json!({"type": ["number", "null"]})
+    json!({"type": "number"})
 }
 
 fn stamp() -> Value {
@@ -268,8 +273,12 @@ fn stamp() -> Value {
            "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}})
 }
 
+/// Fields that may be absent (never `null`).
+const OPTIONAL: [&str; 4] = ["power_cap", "utilisation", "torque_utilisation", "cap_scale_needed"];
+
 fn top(title: &str, props: Value) -> Value {
-    let required: Vec<String> = props.as_object().map(|m| m.keys().cloned().collect()).unwrap_or_default();
+    let required: Vec<String> =
+        props.as_object().map(|m| m.keys().filter(|k| !OPTIONAL.contains(&k.as_str())).cloned().collect()).unwrap_or_default();
     json!({"$schema": "https://json-schema.org/draft/2020-12/schema", "title": title, "type": "object",
            "required": required, "additionalProperties": false, "properties": props})
 }

@@ -150,7 +150,11 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     data.reset_keyframe(lay.grasp_key).map_err(|e| alloc(e.to_string()))?;
     let mut oracle = Oracle::new(scene).map_err(|e| alloc(e.to_string()))?;
     let mut ctl = Controller::new(spec.control.model, plan.native.clone(), lay, spec.control.null_space_damping);
+    // Two distributors: between recorded ticks s* is only computed when the method needs it
+    // (`report_cap_scale: false`); at ticks it is always reported (same solution otherwise).
     let mut distributor = Distributor::new(spec.distributor.settings.clone()).map_err(|e| alloc(e.to_string()))?;
+    let quiet_settings = crate::distributor::Settings { report_cap_scale: false, ..spec.distributor.settings.clone() };
+    let mut quiet = Distributor::new(quiet_settings).map_err(|e| alloc(e.to_string()))?;
     let method = spec.distributor.method;
     let (nq, nv) = (lay.nq, lay.nv);
     let mut qacc_cmd = vec![0.0; nv];
@@ -230,7 +234,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         };
         let problem = ctl.problem();
         let t0 = Instant::now();
-        let solved = distributor.solve(problem, method);
+        let solved = if record { distributor.solve(problem, method) } else { quiet.solve(problem, method) };
         let ns = t0.elapsed().as_nanos() as u64;
         let d = match solved {
             Ok(d) => d,
