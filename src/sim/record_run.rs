@@ -63,10 +63,62 @@ struct Channels {
     mujoco: ChannelId,
 }
 
+/// Where encoded messages go: the recorder itself, or its writer thread
+/// (`record.writer_thread`).
+enum Sink {
+    Direct { rec: Recorder, spare: Vec<u8> },
+    Thread(Background),
+}
+
+impl Sink {
+    fn path(&self) -> &Path {
+        match self {
+            Sink::Direct { rec, .. } => rec.path(),
+            Sink::Thread(b) => b.path(),
+        }
+    }
+
+    fn buffer(&mut self) -> Vec<u8> {
+        match self {
+            Sink::Direct { spare, .. } => {
+                let mut b = std::mem::take(spare);
+                b.clear();
+                b
+            }
+            Sink::Thread(b) => b.buffer(),
+        }
+    }
+
+    fn send(&mut self, ch: ChannelId, t_ns: u64, data: Vec<u8>) -> Result<(), crate::record::RecordError> {
+        match self {
+            Sink::Direct { rec, spare } => {
+                let r = rec.write_encoded(ch, t_ns, &data);
+                *spare = data;
+                r
+            }
+            Sink::Thread(b) => b.send(ch, t_ns, data),
+        }
+    }
+
+    fn metadata(&mut self, name: &str, entries: BTreeMap<String, String>) -> Result<(), crate::record::RecordError> {
+        match self {
+            Sink::Direct { rec, .. } => rec.metadata(name, entries),
+            Sink::Thread(b) => b.metadata(name, entries),
+        }
+    }
+
+    fn finish(self) -> Result<crate::record::RecordStats, crate::record::RecordError> {
+        match self {
+            Sink::Direct { rec, .. } => rec.finish(),
+            Sink::Thread(b) => b.finish(),
+        }
+    }
+}
+
 /// Records a run to `run.mcap`.
 pub struct McapObserver {
     path: PathBuf,
-    rec: Option<Background>,
+    rec: Option<Sink>,
     ch: Option<Channels>,
     bodies: Vec<fx::BodyGeoms>,
     frames: Vec<String>,
@@ -99,7 +151,7 @@ impl McapObserver {
         }
     }
 
-    fn rec(&mut self) -> Result<&mut Background, ObserverError> {
+    fn rec(&mut self) -> Result<&mut Sink, ObserverError> {
         self.rec.as_mut().ok_or_else(|| "the recorder is not open".into())
     }
 
@@ -225,7 +277,11 @@ impl Observer for McapObserver {
         rec.metadata("coload", meta)?;
         self.bodies = scene_geoms(model);
         self.frames = (1..model.nbody() as usize).map(|b| body_frame(model, b)).collect();
-        self.rec = Some(Background::spawn(rec, DEFAULT_QUEUE)?);
+        self.rec = Some(if plan.experiment.spec.record.writer_thread {
+            Sink::Thread(Background::spawn(rec, DEFAULT_QUEUE)?)
+        } else {
+            Sink::Direct { rec, spare: Vec::with_capacity(4096) }
+        });
         self.ch = Some(ch);
         self.arm_topics = lay.arms.iter().map(|a| format!("/arm/{}/state", a.name)).collect();
         self.viz_ids = lay.arms.iter().map(|a| [format!("ellipsoid/{}", a.name), format!("planned/{}", a.name), format!("transmitted/{}", a.name)]).collect();
