@@ -10,10 +10,10 @@
 //! - `run/harness_10s`: `coload run` without recording: per step the SE(3) feedback, the native
 //!   closed-chain terms, the distributor (`dual`) and `mj_step1` + `mj_step2`, plus at 100 Hz
 //!   the measurement against MuJoCo (`mj_inverse` with equality off, weld wrenches).
-//! - `run/harness_record_10s`: the same with `run.mcap` (all channels at the default rates),
-//!   written on the loop's thread (the default).
-//! - `run/harness_record_thread_10s`: the same with `record.writer_thread: true` (zstd and the
-//!   file writes on a second thread).
+//! - `run/harness_record_10s`: the same with `run.mcap` (all channels at the default rates;
+//!   the loop encodes, a writer thread compresses and writes: the default).
+//! - `run/harness_record_one_thread_10s`: the same with `record.writer_thread: false` (zstd and
+//!   the file writes on the loop's thread too).
 //!
 //! Targets (issue 4, 5): `harness_record_10s` at 20x real time or more (under 0.5 s per
 //! iteration); `harness_10s` within 1.5x of `bare_mj_step_10s`; recording at most 15 % of
@@ -102,12 +102,12 @@ fn benches(c: &mut Criterion) {
             black_box(s.tracking.position_rms_m)
         });
     });
-    let mut threaded = circle_plan(&out);
-    threaded.experiment.spec.record.writer_thread = true;
-    g.bench_function("harness_record_thread_10s", |b| {
+    let mut direct = circle_plan(&out);
+    direct.experiment.spec.record.writer_thread = false;
+    g.bench_function("harness_record_one_thread_10s", |b| {
         b.iter(|| {
-            let mut obs = McapObserver::new(out.join("run_thread.mcap"));
-            let s = run(&threaded, Some(&mut obs as &mut dyn Observer), RunOptions::default()).unwrap();
+            let mut obs = McapObserver::new(out.join("run_one_thread.mcap"));
+            let s = run(&direct, Some(&mut obs as &mut dyn Observer), RunOptions::default()).unwrap();
             assert_eq!(s.steps, 10_000);
             black_box(s.tracking.position_rms_m)
         });

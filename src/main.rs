@@ -321,7 +321,8 @@ fn run_experiment(
         Format::Json => emit(&(serde_json::to_string_pretty(&summary)? + "\n")),
         Format::Table => {
             emit(&render_table(&summary));
-            emit(&format!("wrote {}\n", path.display()));
+            let dir = plan.out_dir.display();
+            emit(&format!("wrote {}\n", summary.files.iter().map(|f| format!("{dir}/{f}")).collect::<Vec<_>>().join(", ")));
         }
     }
     Ok(ExitCode::from(match summary.status {

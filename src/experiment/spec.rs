@@ -345,14 +345,14 @@ pub struct RecordSpec {
     pub out: Option<String>,
     /// Write `run.mcap`. Default true.
     pub mcap: bool,
-    /// Compress and write `run.mcap` on a second thread (the loop only encodes). Default
-    /// false: on this project's 2-core VMs the thread's gain (about half the recording cost)
-    /// is not reliable, since both threads sometimes share a core; the file is the same.
+    /// Compress and write `run.mcap` on a second thread (the loop only encodes the messages).
+    /// Default true; the file is byte for byte the same either way. `false` keeps the whole
+    /// run on one thread (recording then costs about 1.5x as much wall time; see the README).
     pub writer_thread: bool,
 }
 
 impl Default for RecordSpec {
     fn default() -> Self {
-        RecordSpec { rate_hz: 100.0, visual_rate_hz: 60.0, out: None, mcap: true, writer_thread: false }
+        RecordSpec { rate_hz: 100.0, visual_rate_hz: 60.0, out: None, mcap: true, writer_thread: true }
     }
 }
