@@ -158,3 +158,18 @@ fn a_run_that_blows_up_stops_as_diverged() {
     let last = ins.time_range.unwrap().last_ns as f64 * 1e-9;
     assert!(last <= t + 1e-9 && last > t - 0.02, "last message {last} vs stop {t}");
 }
+
+#[test]
+fn the_reference_point_is_the_point_that_tracks_the_trajectory() {
+    // P 0.1 m off the box's origin: with the +-5 deg yaw oscillation, a controller that moved
+    // the origin along the trajectory instead would leave P off by up to 0.1 * 0.087 = 8.7 mm.
+    let mut exp = Experiment::load(&experiment("tri_arm_circle")).unwrap();
+    exp.spec.duration = 3.0;
+    exp.spec.object.reference_point = Some([0.1, 0.0, 0.05]);
+    let dir = out_dir("reference");
+    let plan = plan(exp, Some(&dir)).unwrap();
+    let s = run(&plan, None, RunOptions::default()).unwrap();
+    assert_agreement(&s);
+    assert!(s.tracking.position_max_m < 1e-4, "P tracking max {}", s.tracking.position_max_m);
+    assert!(s.tracking.orientation_max_rad < 1e-3);
+}

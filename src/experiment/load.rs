@@ -147,6 +147,11 @@ impl Experiment {
         if let Some(m) = o.mass {
             positive("object.mass", m, "kg")?;
         }
+        if let Some(r) = o.reference_point
+            && r.iter().any(|v| !v.is_finite())
+        {
+            return Err(self.invalid("object.reference_point", "every entry must be finite (m, body frame)"));
+        }
         if let Some(c) = o.com
             && c.iter().any(|v| !v.is_finite())
         {

@@ -62,6 +62,11 @@ pub struct ObjectSpec {
     /// Name of the object body; default `object` (the only one the scenes use).
     #[serde(default)]
     pub body: Option<String>,
+    /// The reference point P in the object body's frame (m); default the body origin. The
+    /// trajectory moves the frame at P (the body's orientation, origin P) and the tracking
+    /// errors are measured there. Wrenches and Jacobians stay at the body origin `O`.
+    #[serde(default)]
+    pub reference_point: Option<[f64; 3]>,
     /// Mass (kg), > 0.
     #[serde(default)]
     pub mass: Option<f64>,

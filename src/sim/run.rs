@@ -34,6 +34,7 @@ use crate::distributor::{Distribution, Distributor, Problem, Status};
 use crate::experiment::control::commanded_acceleration;
 use crate::experiment::spec::{InfeasiblePolicy, ModelChoice};
 use crate::report::summary::{Accumulators, ArmAccumulator, RunStatus, RunSummary, Total, worse};
+use crate::robot::math::pose_error;
 use crate::robot::{Pose, RigidMotion};
 
 /// One arm at a recorded tick.
@@ -186,6 +187,8 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         stopped_at = Some(0.0);
     }
     let progress_every = (plan.steps / 100).max(1);
+    let reference_is_origin = plan.reference.pos == nalgebra::Vector3::zeros();
+    let to_origin = plan.reference.inverse();
     let wall = Instant::now();
     for step in 0..plan.steps {
         if stop.is_some() {
@@ -200,8 +203,12 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         let t = data.time();
         let record = plan.record_rate.is_tick(step);
         let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
-        let desired = plan.trajectory.sample(t);
-        let (accel, err) = commanded_acceleration(&desired, &pose, &twist, &spec.control.feedback);
+        // The trajectory moves the reference point's frame P; the controller works at the body
+        // origin O, whose desired motion follows rigidly. Tracking is measured at P.
+        let desired_p = plan.trajectory.sample(t);
+        let desired = if reference_is_origin { desired_p } else { desired_p.of_attached_frame(&to_origin) };
+        let (accel, err_o) = commanded_acceleration(&desired, &pose, &twist, &spec.control.feedback);
+        let err = if reference_is_origin { err_o } else { pose_error(&desired_p.pose, &pose.compose(&plan.reference)) };
         let (pos_err, rot_err) = (err.fixed_rows::<3>(0).norm(), err.fixed_rows::<3>(3).norm());
         acc.position.push(pos_err);
         acc.orientation.push(rot_err);

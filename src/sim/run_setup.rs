@@ -76,8 +76,11 @@ pub struct RunPlan {
     pub arms: Vec<ArmPlan>,
     /// The desired object motion.
     pub trajectory: Trajectory,
-    /// Object pose at keyframe `grasp` (the trajectory's start).
+    /// Object (body origin) pose at keyframe `grasp`.
     pub start: Pose,
+    /// The reference point's frame in the body frame (`object.reference_point`, identity
+    /// rotation); the trajectory moves `start * reference` .
+    pub reference: Pose,
     /// Integration step (s).
     pub dt: f64,
     /// Number of steps.
@@ -202,7 +205,11 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     let start = Pose::from_pos_quat(data.xpos()[ob], data.xquat()[ob]);
     drop(data);
     let traj_spec = spec.trajectory.clone().unwrap_or_default();
-    let trajectory = Trajectory::new(&traj_spec, &start).map_err(|e| trajectory_error(&exp, &e))?;
+    let reference = Pose::new(nalgebra::Matrix3::identity(), Vector3::from(spec.object.reference_point.unwrap_or([0.0; 3])));
+    if matches!(lay.object.joints, ObjectJoints::Planar { .. }) && reference.pos.y != 0.0 {
+        return Err(exp.invalid("object.reference_point", format!("scene {file} is planar: the reference point must lie in the x-z plane of the body (y = 0)")).into());
+    }
+    let trajectory = Trajectory::new(&traj_spec, &start.compose(&reference)).map_err(|e| trajectory_error(&exp, &e))?;
     if matches!(lay.object.joints, ObjectJoints::Planar { .. }) && !trajectory.is_planar() {
         return Err(exp
             .invalid("trajectory", format!("scene {file} is planar (x-z plane, rotation about y): the trajectory must move only in x and z and rotate only about y"))
@@ -217,7 +224,7 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     let visual_rate = Schedule::new(spec.record.visual_rate_hz, dt);
     let mut scene = scene;
     scene.set_timestep(dt);
-    Ok(RunPlan { experiment: exp, scene, native, arms, trajectory, start, dt, steps, record_rate, visual_rate, out_dir })
+    Ok(RunPlan { experiment: exp, scene, native, arms, trajectory, start, reference, dt, steps, record_rate, visual_rate, out_dir })
 }
 
 fn trajectory_error(exp: &Experiment, e: &TrajectoryError) -> SetupError {
