@@ -91,3 +91,40 @@ fn the_threads_errors_reach_the_producer() {
     assert!(matches!(err, RecordError::OutOfOrder { .. }), "{err}");
     assert!(err.to_string().contains("/m"), "{err}");
 }
+
+#[test]
+fn values_encoded_by_the_thread_give_the_same_file_and_refuse_nan() {
+    use coload::record::background::Json;
+    let d = dir("deferred");
+    let opts = RecordOptions { chunk_size: 8 * 1024, ..RecordOptions::default() };
+    let mut direct = Recorder::create(d.join("direct.mcap"), opts.clone()).unwrap();
+    let ch = direct.json_channel("/m", "M", &schema()).unwrap();
+    for i in 0..2000u64 {
+        direct.write_json(ch, i, &Msg { step: i, power: 0.25 * i as f64, cap: None }).unwrap();
+    }
+    direct.finish().unwrap();
+    let mut rec = Recorder::create(d.join("deferred.mcap"), opts.clone()).unwrap();
+    let ch = rec.json_channel("/m", "M", &schema()).unwrap();
+    let mut bg = Background::spawn(rec, DEFAULT_QUEUE).unwrap();
+    for i in 0..2000u64 {
+        bg.send_deferred(ch, i, Box::new(Json(Msg { step: i, power: 0.25 * i as f64, cap: None }))).unwrap();
+    }
+    bg.finish().unwrap();
+    assert!(std::fs::read(d.join("direct.mcap")).unwrap() == std::fs::read(d.join("deferred.mcap")).unwrap());
+    // A NaN found by the thread comes back naming the topic and the field.
+    let mut rec = Recorder::create(d.join("nan.mcap"), opts).unwrap();
+    let ch = rec.json_channel("/m", "M", &schema()).unwrap();
+    let mut bg = Background::spawn(rec, DEFAULT_QUEUE).unwrap();
+    let mut err = None;
+    for i in 0..1000u64 {
+        let power = if i == 3 { f64::NAN } else { 1.0 };
+        if let Err(e) = bg.send_deferred(ch, i, Box::new(Json(Msg { step: i, power, cap: None }))) {
+            err = Some(e);
+            break;
+        }
+    }
+    let err = err.unwrap_or_else(|| bg.finish().unwrap_err());
+    assert!(matches!(err, RecordError::NonFinite { .. }), "{err}");
+    let text = err.to_string();
+    assert!(text.contains("/m") && text.contains("power"), "{text}");
+}

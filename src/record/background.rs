@@ -1,9 +1,10 @@
-//! A writer thread for a [`Recorder`]: the producer (the simulation loop) encodes and checks
-//! each message ([`encode_json`](super::writer::encode_json), Foxglove's `encode`) and sends
-//! the bytes; the thread owns the recorder and does the MCAP framing, zstd compression,
-//! checksums and file writes. On a machine with a spare core this takes about half of the
-//! recording's cost off the loop (see `benches/run.rs`); the file is byte-for-byte the one the
-//! recorder would write directly.
+//! A writer thread for a [`Recorder`]: the producer (the simulation loop) sends either encoded
+//! bytes ([`Background::send`]) or owned values the thread encodes ([`Background::send_deferred`]
+//! with [`Json`] or [`Proto`]: JSON with the finiteness check, Foxglove protobuf); the thread
+//! owns the recorder and does the encoding, MCAP framing, zstd compression, checksums and file
+//! writes. On a machine with a spare core this takes most of the recording's cost off the loop
+//! (see `benches/run.rs`); the file is byte-for-byte the one the recorder would write
+//! directly.
 //!
 //! Nothing is lost on a failure: the queue is bounded ([`DEFAULT_QUEUE`] batches of
 //! [`BATCH`] messages, a few tens of milliseconds of a run), so a killed process loses at
@@ -17,7 +18,9 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
 use super::error::RecordError;
-use super::writer::{ChannelId, RecordStats, Recorder};
+use serde::Serialize;
+
+use super::writer::{ChannelId, JsonProblem, RecordStats, Recorder, encode_json};
 
 /// Batches that may wait for the writer thread.
 pub const DEFAULT_QUEUE: usize = 8;
@@ -25,7 +28,41 @@ pub const DEFAULT_QUEUE: usize = 8;
 /// in wake-ups than the writing it saves).
 pub const BATCH: usize = 32;
 
-type Message = (ChannelId, u64, Vec<u8>);
+/// A message whose encoding is left to the writer thread (JSON or protobuf), so that the
+/// producer only moves the values.
+pub trait Deferred: Send {
+    /// Encode into `out` (cleared first).
+    ///
+    /// # Errors
+    /// [`JsonProblem`] naming the field (a non-finite number) or the encoder's error.
+    fn encode_into(&self, out: &mut Vec<u8>) -> Result<(), JsonProblem>;
+}
+
+/// A value encoded as JSON ([`encode_json`]: non-finite numbers refused) by the thread.
+pub struct Json<T>(pub T);
+
+impl<T: Serialize + Send> Deferred for Json<T> {
+    fn encode_into(&self, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
+        encode_json(&self.0, out)
+    }
+}
+
+/// An official Foxglove message encoded (protobuf) by the thread.
+pub struct Proto<T>(pub T);
+
+impl<T: foxglove::Encode + Send> Deferred for Proto<T> {
+    fn encode_into(&self, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
+        out.clear();
+        self.0.encode(out).map(|_| ()).map_err(|e| JsonProblem::Encode(e.to_string()))
+    }
+}
+
+enum Payload {
+    Bytes(Vec<u8>),
+    Deferred(Box<dyn Deferred>),
+}
+
+type Message = (ChannelId, u64, Payload);
 
 enum Cmd {
     Messages(Vec<Message>),
@@ -46,12 +83,23 @@ pub struct Background {
 }
 
 fn serve(mut rec: Recorder, rx: Receiver<Cmd>, spare: SyncSender<Vec<u8>>) -> Result<RecordStats, RecordError> {
+    let mut scratch = Vec::with_capacity(4096);
     for cmd in rx {
         match cmd {
             Cmd::Messages(batch) => {
-                for (channel, log_time_ns, data) in batch {
-                    rec.write_encoded(channel, log_time_ns, &data)?;
-                    let _ = spare.try_send(data);
+                for (channel, log_time_ns, payload) in batch {
+                    match payload {
+                        Payload::Bytes(data) => {
+                            rec.write_encoded(channel, log_time_ns, &data)?;
+                            let _ = spare.try_send(data);
+                        }
+                        Payload::Deferred(value) => {
+                            if let Err(p) = value.encode_into(&mut scratch) {
+                                return Err(p.into_error(rec.path(), rec.topic(channel)));
+                            }
+                            rec.write_encoded(channel, log_time_ns, &scratch)?;
+                        }
+                    }
                 }
             }
             Cmd::Metadata { name, entries } => rec.metadata(&name, entries)?,
@@ -110,7 +158,17 @@ impl Background {
     /// # Errors
     /// The writer thread's error (I/O, out of order), once it has failed.
     pub fn send(&mut self, channel: ChannelId, log_time_ns: u64, data: Vec<u8>) -> Result<(), RecordError> {
-        self.pending.push((channel, log_time_ns, data));
+        self.pending.push((channel, log_time_ns, Payload::Bytes(data)));
+        if self.pending.len() >= BATCH { self.hand_over() } else { Ok(()) }
+    }
+
+    /// Queue a message the thread encodes ([`Json`], [`Proto`]); an encoding error (a
+    /// non-finite number, naming the field) comes back like an I/O error.
+    ///
+    /// # Errors
+    /// As [`Background::send`].
+    pub fn send_deferred(&mut self, channel: ChannelId, log_time_ns: u64, value: Box<dyn Deferred>) -> Result<(), RecordError> {
+        self.pending.push((channel, log_time_ns, Payload::Deferred(value)));
         if self.pending.len() >= BATCH { self.hand_over() } else { Ok(()) }
     }
 

@@ -378,8 +378,8 @@ impl Recorder {
         }
     }
 
-    /// The topic of `channel` (for error messages).
-    fn topic(&self, channel: ChannelId) -> String {
+    /// The topic of `channel` (for error messages; `#id` when there is none).
+    pub fn topic(&self, channel: ChannelId) -> String {
         self.channels.get(&channel.0).map_or_else(|| format!("#{}", channel.0), |c| c.topic.clone())
     }
 

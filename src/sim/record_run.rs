@@ -38,7 +38,7 @@ use super::record_schemas as schemas;
 use super::run::{Observer, ObserverError, Tick};
 use super::run_setup::RunPlan;
 use crate::record::foxglove as fx;
-use crate::record::background::{Background, DEFAULT_QUEUE};
+use crate::record::background::{Background, DEFAULT_QUEUE, Json, Proto};
 use crate::record::writer::encode_json;
 use crate::record::{ChannelId, RecordOptions, Recorder};
 use crate::report::summary::RunSummary;
@@ -155,22 +155,31 @@ impl McapObserver {
         self.rec.as_mut().ok_or_else(|| "the recorder is not open".into())
     }
 
-    /// Encode `value` as JSON (refusing non-finite numbers, naming the field) and queue it.
-    fn json<T: serde::Serialize>(&mut self, ch: ChannelId, topic: &str, t_ns: u64, value: &T) -> Result<(), ObserverError> {
-        let bg = self.rec()?;
-        let mut buf = bg.buffer();
-        if let Err(p) = encode_json(value, &mut buf) {
-            return Err(p.into_error(bg.path(), topic.to_owned()).into());
+    /// Queue `value` as JSON (non-finite numbers are refused, naming the field): encoded now,
+    /// or by the writer thread.
+    fn json<T: serde::Serialize + Send + 'static>(&mut self, ch: ChannelId, topic: &str, t_ns: u64, value: T) -> Result<(), ObserverError> {
+        match self.rec()? {
+            Sink::Thread(bg) => Ok(bg.send_deferred(ch, t_ns, Box::new(Json(value)))?),
+            sink => {
+                let mut buf = sink.buffer();
+                if let Err(p) = encode_json(&value, &mut buf) {
+                    return Err(p.into_error(sink.path(), topic.to_owned()).into());
+                }
+                Ok(sink.send(ch, t_ns, buf)?)
+            }
         }
-        Ok(bg.send(ch, t_ns, buf)?)
     }
 
-    /// Encode a Foxglove message (protobuf) and queue it.
-    fn fox<T: foxglove::Encode>(&mut self, ch: ChannelId, t_ns: u64, msg: &T) -> Result<(), ObserverError> {
-        let bg = self.rec()?;
-        let mut buf = bg.buffer();
-        msg.encode(&mut buf).map_err(|e| format!("{}: cannot encode a Foxglove message: {e}", bg.path().display()))?;
-        Ok(bg.send(ch, t_ns, buf)?)
+    /// Queue a Foxglove message (protobuf): encoded now, or by the writer thread.
+    fn fox<T: foxglove::Encode + Send + 'static>(&mut self, ch: ChannelId, t_ns: u64, msg: T) -> Result<(), ObserverError> {
+        match self.rec()? {
+            Sink::Thread(bg) => Ok(bg.send_deferred(ch, t_ns, Box::new(Proto(msg)))?),
+            sink => {
+                let mut buf = sink.buffer();
+                msg.encode(&mut buf).map_err(|e| format!("{}: cannot encode a Foxglove message: {e}", sink.path().display()))?;
+                Ok(sink.send(ch, t_ns, buf)?)
+            }
+        }
     }
 }
 
@@ -295,13 +304,13 @@ impl Observer for McapObserver {
         let (arms_ch, dist_ch, obj_ch, val_ch, mj_ch, ell_ch, wr_ch) =
             (ch.arms.clone(), ch.distribution, ch.object, ch.validation, ch.mujoco, ch.ellipsoids, ch.wrenches);
         let topics = std::mem::take(&mut self.arm_topics);
-        let arms = arms_ch.iter().enumerate().try_for_each(|(k, c)| self.json(*c, &topics[k], t_ns, &schemas::ArmStateMsg::new(tick, k)));
+        let arms = arms_ch.iter().enumerate().try_for_each(|(k, c)| self.json(*c, &topics[k], t_ns, schemas::ArmStateMsg::new(tick, k)));
         self.arm_topics = topics;
         arms?;
-        self.json(dist_ch, "/distribution", t_ns, &schemas::DistributionMsg::new(tick))?;
-        self.json(obj_ch, "/object", t_ns, &schemas::ObjectMsg::new(tick))?;
-        self.json(val_ch, "/validation", t_ns, &schemas::ValidationMsg::new(tick))?;
-        self.json(mj_ch, "/mujoco/state", t_ns, &schemas::MujocoStateMsg::new(tick))?;
+        self.json(dist_ch, "/distribution", t_ns, schemas::DistributionMsg::new(tick))?;
+        self.json(obj_ch, "/object", t_ns, schemas::ObjectMsg::new(tick))?;
+        self.json(val_ch, "/validation", t_ns, schemas::ValidationMsg::new(tick))?;
+        self.json(mj_ch, "/mujoco/state", t_ns, schemas::MujocoStateMsg::new(tick))?;
         // Force ellipsoids and arrows, at most at the visual rate.
         if self.last_viz_ns.is_some_and(|last| t_ns + self.half_step_ns < last + self.viz_period_ns) {
             return Ok(());
@@ -353,8 +362,8 @@ impl Observer for McapObserver {
             // force block (top-left) is not affected.
             ell.push(fx::ellipsoid_entity(t_ns, "ellipsoid/team", "world", [o.x, o.y, o.z], &axes, semi, [0.2, 1.0, 0.4, 0.2]));
         }
-        self.fox(ell_ch, t_ns, &fx::entities_update(ell))?;
-        self.fox(wr_ch, t_ns, &fx::entities_update(arrows))?;
+        self.fox(ell_ch, t_ns, fx::entities_update(ell))?;
+        self.fox(wr_ch, t_ns, fx::entities_update(arrows))?;
         Ok(())
     }
 
@@ -367,14 +376,14 @@ impl Observer for McapObserver {
         let resend = self.last_scene_ns.is_none_or(|last| t_ns >= last + 1_000_000_000);
         if resend {
             let msg = fx::scene_update(t_ns, &self.bodies);
-            self.fox(scene, t_ns, &msg)?;
+            self.fox(scene, t_ns, msg)?;
             self.last_scene_ns = Some(t_ns);
         }
         let (xpos, xquat) = (data.xpos(), data.xquat());
         let list: Vec<(&str, &str, [f64; 3], [f64; 4])> =
             self.frames.iter().enumerate().map(|(i, f)| ("world", f.as_str(), xpos[i + 1], xquat[i + 1])).collect();
         let msg = fx::frame_transforms(t_ns, &list);
-        self.fox(tf, t_ns, &msg)?;
+        self.fox(tf, t_ns, msg)?;
         Ok(())
     }
 

@@ -44,13 +44,13 @@ fn orientation(p: &Pose) -> Orientation {
 
 /// `/arm/<name>/state`.
 #[derive(Debug, Serialize)]
-pub struct ArmStateMsg<'a> {
+pub struct ArmStateMsg {
     pub timestamp: Stamp,
-    pub arm: &'a str,
-    pub q: &'a [f64],
-    pub qdot: &'a [f64],
-    pub qddot: &'a [f64],
-    pub tau: &'a [f64],
+    pub arm: String,
+    pub q: Vec<f64>,
+    pub qdot: Vec<f64>,
+    pub qddot: Vec<f64>,
+    pub tau: Vec<f64>,
     pub power: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub power_cap: Option<f64>,
@@ -60,71 +60,71 @@ pub struct ArmStateMsg<'a> {
     /// Largest `|tau_j| / limit_j`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torque_utilisation: Option<f64>,
-    pub planned_wrench: &'a [f64],
-    pub transmitted_wrench: &'a [f64],
+    pub planned_wrench: Vec<f64>,
+    pub transmitted_wrench: Vec<f64>,
 }
 
-impl<'a> ArmStateMsg<'a> {
+impl ArmStateMsg {
     /// Arm `k` at `tick`.
-    pub fn new(tick: &'a Tick<'a>, k: usize) -> Self {
+    pub fn new(tick: &Tick<'_>, k: usize) -> Self {
         let a = &tick.arms[k];
         ArmStateMsg {
             timestamp: Stamp::of(tick.time),
-            arm: &tick.problem.names()[k],
-            q: &a.q,
-            qdot: &a.qd,
-            qddot: &a.qdd,
-            tau: &a.tau,
+            arm: tick.problem.names()[k].clone(),
+            q: a.q.clone(),
+            qdot: a.qd.clone(),
+            qddot: a.qdd.clone(),
+            tau: a.tau.clone(),
             power: a.power,
             power_cap: a.power_cap,
             utilisation: a.utilisation,
             torque_utilisation: tick.distribution.torque_utilisation[k],
-            planned_wrench: &a.planned,
-            transmitted_wrench: &a.transmitted,
+            planned_wrench: a.planned.clone(),
+            transmitted_wrench: a.transmitted.clone(),
         }
     }
 }
 
 /// `multipliers` of `/distribution`.
 #[derive(Debug, Serialize)]
-pub struct MultipliersMsg<'a> {
-    pub equality: &'a [f64],
-    pub power_caps: &'a [f64],
+pub struct MultipliersMsg {
+    pub equality: Vec<f64>,
+    pub power_caps: Vec<f64>,
 }
 
 /// `/distribution`.
 #[derive(Debug, Serialize)]
-pub struct DistributionMsg<'a> {
+pub struct DistributionMsg {
     pub timestamp: Stamp,
     pub method: &'static str,
     pub status: &'static str,
     pub total_power: f64,
-    pub powers: &'a [f64],
-    pub multipliers: MultipliersMsg<'a>,
-    pub active_set: &'a [String],
+    pub powers: Vec<f64>,
+    pub multipliers: MultipliersMsg,
+    pub active_set: Vec<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cap_scale_needed: Option<f64>,
-    pub internal_wrench_norm: &'a [f64],
+    pub internal_wrench_norm: Vec<f64>,
     /// Norm over all arms' internal wrenches.
     pub internal_wrench_norm_total: f64,
     pub solve_time_ns: u64,
     pub iterations: usize,
 }
 
-impl<'a> DistributionMsg<'a> {
+impl DistributionMsg {
     /// The distribution at `tick`.
-    pub fn new(tick: &'a Tick<'a>) -> Self {
+    pub fn new(tick: &Tick<'_>) -> Self {
         let d = tick.distribution;
         DistributionMsg {
             timestamp: Stamp::of(tick.time),
             method: d.method.as_str(),
             status: d.status.as_str(),
             total_power: d.total_power,
-            powers: &d.powers,
-            multipliers: MultipliersMsg { equality: &d.multipliers.equality, power_caps: &d.multipliers.power_caps },
-            active_set: &d.active_set_names,
+            powers: d.powers.clone(),
+            multipliers: MultipliersMsg { equality: d.multipliers.equality.clone(), power_caps: d.multipliers.power_caps.clone() },
+            active_set: d.active_set_names.clone(),
             cap_scale_needed: d.cap_scale_needed,
-            internal_wrench_norm: &d.internal_wrench_norm,
+            internal_wrench_norm: d.internal_wrench_norm.clone(),
             internal_wrench_norm_total: d.internal_wrench_norm.iter().map(|x| x * x).sum::<f64>().sqrt(),
             solve_time_ns: d.solve_time_ns,
             iterations: d.iterations,
@@ -179,8 +179,8 @@ impl ObjectMsg {
 
 /// One arm in `/validation`.
 #[derive(Debug, Serialize)]
-pub struct ArmValidation<'a> {
-    pub arm: &'a str,
+pub struct ArmValidation {
+    pub arm: String,
     pub bias_rel_error: f64,
     pub jacobian_rel_error: f64,
     /// `|F_transmitted - F_planned| / max(|F_planned|, 1)`.
@@ -189,7 +189,7 @@ pub struct ArmValidation<'a> {
 
 /// `/validation`.
 #[derive(Debug, Serialize)]
-pub struct ValidationMsg<'a> {
+pub struct ValidationMsg {
     pub timestamp: Stamp,
     /// Stacked over arms: `|F_transmitted - F_planned| / |F_planned|`.
     pub wrench_rel_error: f64,
@@ -197,12 +197,12 @@ pub struct ValidationMsg<'a> {
     pub object_wrench_rel_error: f64,
     /// MuJoCo's realised `qacc` against the commanded one (entrywise, relative to max(|cmd|, 1)).
     pub qacc_rel_error: f64,
-    pub arms: Vec<ArmValidation<'a>>,
+    pub arms: Vec<ArmValidation>,
 }
 
-impl<'a> ValidationMsg<'a> {
+impl ValidationMsg {
     /// The measurements at `tick`.
-    pub fn new(tick: &'a Tick<'a>) -> Self {
+    pub fn new(tick: &Tick<'_>) -> Self {
         let arms = tick
             .arms
             .iter()
@@ -211,7 +211,7 @@ impl<'a> ValidationMsg<'a> {
                 let d: f64 = a.planned.iter().zip(&a.transmitted).map(|(p, s)| (p - s) * (p - s)).sum::<f64>().sqrt();
                 let n: f64 = a.planned.iter().map(|p| p * p).sum::<f64>().sqrt();
                 ArmValidation {
-                    arm: &tick.problem.names()[k],
+                    arm: tick.problem.names()[k].clone(),
                     bias_rel_error: a.bias_rel_error,
                     jacobian_rel_error: a.jacobian_rel_error,
                     wrench_rel_error: d / n.max(1.0),
@@ -231,27 +231,27 @@ impl<'a> ValidationMsg<'a> {
 /// `/mujoco/state`: with MuJoCo's model, `qpos`, `qvel`, `ctrl`, `qacc_warmstart` and `time`
 /// reproduce `qacc` by `mj_forward`.
 #[derive(Debug, Serialize)]
-pub struct MujocoStateMsg<'a> {
+pub struct MujocoStateMsg {
     pub timestamp: Stamp,
     pub time: f64,
-    pub qpos: &'a [f64],
-    pub qvel: &'a [f64],
-    pub qacc: &'a [f64],
-    pub qacc_warmstart: &'a [f64],
-    pub ctrl: &'a [f64],
+    pub qpos: Vec<f64>,
+    pub qvel: Vec<f64>,
+    pub qacc: Vec<f64>,
+    pub qacc_warmstart: Vec<f64>,
+    pub ctrl: Vec<f64>,
 }
 
-impl<'a> MujocoStateMsg<'a> {
+impl MujocoStateMsg {
     /// The state at `tick`.
-    pub fn new(tick: &'a Tick<'a>) -> Self {
+    pub fn new(tick: &Tick<'_>) -> Self {
         MujocoStateMsg {
             timestamp: Stamp::of(tick.time),
             time: tick.time,
-            qpos: tick.qpos,
-            qvel: tick.qvel,
-            qacc: tick.qacc,
-            qacc_warmstart: tick.qacc_warmstart,
-            ctrl: tick.ctrl,
+            qpos: tick.qpos.to_vec(),
+            qvel: tick.qvel.to_vec(),
+            qacc: tick.qacc.to_vec(),
+            qacc_warmstart: tick.qacc_warmstart.to_vec(),
+            ctrl: tick.ctrl.to_vec(),
         }
     }
 }
