@@ -283,7 +283,6 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         for (k, a) in acc.arms.iter_mut().enumerate() {
             a.push(d.powers[k], d.torque_utilisation[k], dt, feasible);
         }
-        let d = record.then(|| d.clone());
         data.step2();
         steps_done = step + 1;
         // Divergence.
@@ -297,8 +296,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
             break;
         }
         if record {
-            let d = d.expect("recorded tick keeps its distribution");
-            match measure(plan, &data, &mut oracle, &ctl, &d, &qpos0, &qvel0, &accel, &pose, &mut qacc_cmd, &mut ticks, &mut acc) {
+            match measure(plan, &data, &mut oracle, &ctl, d, &qpos0, &qvel0, &accel, &pose, &mut qacc_cmd, &mut ticks, &mut acc) {
                 Ok((wrench_err, obj_err)) => {
                     if let Some(obs) = observer.as_deref_mut() {
                         let tick = Tick {
@@ -312,7 +310,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
                             problem,
                             ctrl: data.ctrl(),
                             arms: &ticks,
-                            distribution: &d,
+                            distribution: d,
                             desired: &desired,
                             pose: &pose,
                             twist: &twist,
