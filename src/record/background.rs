@@ -35,14 +35,14 @@ pub trait Deferred: Send {
     ///
     /// # Errors
     /// [`JsonProblem`] naming the field (a non-finite number) or the encoder's error.
-    fn encode_into(&self, out: &mut Vec<u8>) -> Result<(), JsonProblem>;
+    fn encode_into(self: Box<Self>, out: &mut Vec<u8>) -> Result<(), JsonProblem>;
 }
 
 /// A value encoded as JSON ([`encode_json`]: non-finite numbers refused) by the thread.
 pub struct Json<T>(pub T);
 
 impl<T: Serialize + Send> Deferred for Json<T> {
-    fn encode_into(&self, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
+    fn encode_into(self: Box<Self>, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
         encode_json(&self.0, out)
     }
 }
@@ -51,9 +51,21 @@ impl<T: Serialize + Send> Deferred for Json<T> {
 pub struct Proto<T>(pub T);
 
 impl<T: foxglove::Encode + Send> Deferred for Proto<T> {
-    fn encode_into(&self, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
+    fn encode_into(self: Box<Self>, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
         out.clear();
         self.0.encode(out).map(|_| ()).map_err(|e| JsonProblem::Encode(e.to_string()))
+    }
+}
+
+/// A Foxglove message that the writer thread also *builds* (from the values the closure
+/// owns), then encodes: for messages whose construction costs more than copying their inputs
+/// (transforms of every body, ellipsoids).
+pub struct Build<F>(pub F);
+
+impl<M: foxglove::Encode, F: FnOnce() -> M + Send> Deferred for Build<F> {
+    fn encode_into(self: Box<Self>, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
+        out.clear();
+        (self.0)().encode(out).map(|_| ()).map_err(|e| JsonProblem::Encode(e.to_string()))
     }
 }
 

@@ -38,7 +38,7 @@ use super::record_schemas as schemas;
 use super::run::{Observer, ObserverError, Tick};
 use super::run_setup::RunPlan;
 use crate::record::foxglove as fx;
-use crate::record::background::{Background, DEFAULT_QUEUE, Json, Proto};
+use crate::record::background::{Background, Build, DEFAULT_QUEUE, Json, Proto};
 use crate::record::writer::encode_json;
 use crate::record::{ChannelId, RecordOptions, Recorder};
 use crate::report::summary::RunSummary;
@@ -121,12 +121,12 @@ pub struct McapObserver {
     rec: Option<Sink>,
     ch: Option<Channels>,
     bodies: Vec<fx::BodyGeoms>,
-    frames: Vec<String>,
+    frames: std::sync::Arc<Vec<String>>,
     last_scene_ns: Option<u64>,
     last_viz_ns: Option<u64>,
     arm_topics: Vec<String>,
     /// Per arm: the entity ids of its ellipsoid, planned and transmitted arrows.
-    viz_ids: Vec<[String; 3]>,
+    viz_ids: std::sync::Arc<Vec<[String; 3]>>,
     viz_period_ns: u64,
     half_step_ns: u64,
     planar: bool,
@@ -140,11 +140,11 @@ impl McapObserver {
             rec: None,
             ch: None,
             bodies: Vec::new(),
-            frames: Vec::new(),
+            frames: std::sync::Arc::new(Vec::new()),
             last_scene_ns: None,
             last_viz_ns: None,
             arm_topics: Vec::new(),
-            viz_ids: Vec::new(),
+            viz_ids: std::sync::Arc::new(Vec::new()),
             viz_period_ns: 0,
             half_step_ns: 0,
             planar: false,
@@ -167,6 +167,15 @@ impl McapObserver {
                 }
                 Ok(sink.send(ch, t_ns, buf)?)
             }
+        }
+    }
+
+    /// Queue a Foxglove message that `build` makes: built and encoded now, or both by the
+    /// writer thread.
+    fn fox_built<M: foxglove::Encode + Send + 'static, F: FnOnce() -> M + Send + 'static>(&mut self, ch: ChannelId, t_ns: u64, build: F) -> Result<(), ObserverError> {
+        match self.rec()? {
+            Sink::Thread(bg) => Ok(bg.send_deferred(ch, t_ns, Box::new(Build(build)))?),
+            _ => self.fox(ch, t_ns, build()),
         }
     }
 
@@ -222,6 +231,45 @@ fn sha256_hex(path: &Path) -> String {
         Ok(bytes) => Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect(),
         Err(e) => format!("unreadable: {e}"),
     }
+}
+
+/// One arm's inputs of `/viz/*` (see the module docs).
+struct VizArm {
+    /// `A_k` padded to 6 x 6.
+    a: Matrix6<f64>,
+    /// The power level the ellipsoid is drawn at (the cap, else the current power).
+    level: f64,
+    /// Grasp point (world, m) and the planned and transmitted forces (N).
+    at: [f64; 3],
+    planned: [f64; 3],
+    sent: [f64; 3],
+}
+
+/// The arm and team force ellipsoids (module docs).
+fn ellipsoids(t_ns: u64, arms: &[VizArm], ids: &[[String; 3]], centre: [f64; 3], planar: bool) -> Vec<SceneEntity> {
+    let mut ell = Vec::with_capacity(arms.len() + 1);
+    let mut team = Matrix6::<f64>::zeros();
+    let mut team_ok = true;
+    let mut team_level = 0.0;
+    for (v, id) in arms.iter().zip(ids) {
+        match v.a.cholesky() {
+            Some(ch) => team += ch.inverse(),
+            None => team_ok = false,
+        }
+        team_level += v.level;
+        if let Some((axes, semi)) = ellipsoid_axes(&force_block(&v.a, planar), v.level) {
+            ell.push(fx::ellipsoid_entity(t_ns, &id[0], "world", v.at, &axes, semi, [0.3, 0.7, 1.0, 0.25]));
+        }
+    }
+    // The identity padding of each A_k adds N to the unused block of the sum; the force block
+    // (top-left) is not affected.
+    if team_ok
+        && let Some(ch) = team.cholesky()
+        && let Some((axes, semi)) = ellipsoid_axes(&force_block(&ch.inverse(), planar), team_level)
+    {
+        ell.push(fx::ellipsoid_entity(t_ns, "ellipsoid/team", "world", centre, &axes, semi, [0.2, 1.0, 0.4, 0.2]));
+    }
+    ell
 }
 
 /// The force block of a quadratic form as a 3x3 matrix (planar `[fx, fz, my]`: x-z block,
@@ -285,7 +333,7 @@ impl Observer for McapObserver {
         meta.insert("method".into(), exp.spec.distributor.method.as_str().into());
         rec.metadata("coload", meta)?;
         self.bodies = scene_geoms(model);
-        self.frames = (1..model.nbody() as usize).map(|b| body_frame(model, b)).collect();
+        self.frames = std::sync::Arc::new((1..model.nbody() as usize).map(|b| body_frame(model, b)).collect());
         self.rec = Some(if plan.experiment.spec.record.writer_thread {
             Sink::Thread(Background::spawn(rec, DEFAULT_QUEUE)?)
         } else {
@@ -293,7 +341,7 @@ impl Observer for McapObserver {
         });
         self.ch = Some(ch);
         self.arm_topics = lay.arms.iter().map(|a| format!("/arm/{}/state", a.name)).collect();
-        self.viz_ids = lay.arms.iter().map(|a| [format!("ellipsoid/{}", a.name), format!("planned/{}", a.name), format!("transmitted/{}", a.name)]).collect();
+        self.viz_ids = std::sync::Arc::new(lay.arms.iter().map(|a| [format!("ellipsoid/{}", a.name), format!("planned/{}", a.name), format!("transmitted/{}", a.name)]).collect());
         Ok(())
     }
 
@@ -318,52 +366,48 @@ impl Observer for McapObserver {
         self.last_viz_ns = Some(t_ns);
         let o = tick.pose.pos;
         let p = tick.problem;
-        let mut ell: Vec<SceneEntity> = Vec::with_capacity(p.n_arms() + 1);
-        let mut arrows: Vec<SceneEntity> = Vec::with_capacity(2 * p.n_arms());
         let m = p.m();
-        // A_k = J_k W_k J_k^T (27) in the top-left m x m block of a 6 x 6 (identity elsewhere,
-        // so inverses and the team sum stay block-diagonal), no heap allocation.
-        let mut team = Matrix6::<f64>::zeros();
-        let mut team_ok = true;
-        let mut team_level = 0.0;
-        for (k, arm) in p.arms().iter().enumerate() {
-            let j = &arm.jacobian;
-            let mut a = Matrix6::<f64>::identity();
-            for r in 0..m {
-                for c in 0..=r {
-                    let v: f64 = (0..arm.joints()).map(|i| j[(r, i)] * arm.weight_of(i) * j[(c, i)]).sum();
-                    a[(r, c)] = v;
-                    a[(c, r)] = v;
+        // The loop's part: A_k = J_k W_k J_k^T (27) in the top-left m x m block of a 6 x 6
+        // (identity elsewhere, so inverses and the team sum stay block-diagonal), the grasp
+        // points and the forces; the writer thread (or, on one thread, this call) does the
+        // decompositions and builds the entities.
+        let arms: Vec<VizArm> = p
+            .arms()
+            .iter()
+            .enumerate()
+            .map(|(k, arm)| {
+                let j = &arm.jacobian;
+                let mut a = Matrix6::<f64>::identity();
+                for r in 0..m {
+                    for c in 0..=r {
+                        let v: f64 = (0..arm.joints()).map(|i| j[(r, i)] * arm.weight_of(i) * j[(c, i)]).sum();
+                        a[(r, c)] = v;
+                        a[(c, r)] = v;
+                    }
                 }
+                let g = arm.grasp_point.as_ref().map_or([0.0; 3], |g| if planar { [g[0], 0.0, g[1]] } else { [g[0], g[1], g[2]] });
+                let f = |v: &[f64]| if planar { [v[0], 0.0, v[1]] } else { [v[0], v[1], v[2]] };
+                VizArm {
+                    a,
+                    level: arm.power_cap.unwrap_or(tick.arms[k].power),
+                    at: [o.x + g[0], o.y + g[1], o.z + g[2]],
+                    planned: f(&tick.arms[k].planned),
+                    sent: f(&tick.arms[k].transmitted),
+                }
+            })
+            .collect();
+        let arms = std::sync::Arc::new(arms);
+        let (ids, ids2, arms2) = (self.viz_ids.clone(), self.viz_ids.clone(), arms.clone());
+        let centre = [o.x, o.y, o.z];
+        self.fox_built(ell_ch, t_ns, move || fx::entities_update(ellipsoids(t_ns, &arms, &ids, centre, planar)))?;
+        self.fox_built(wr_ch, t_ns, move || {
+            let mut arrows = Vec::with_capacity(2 * arms2.len());
+            for (v, id) in arms2.iter().zip(ids2.iter()) {
+                arrows.push(fx::arrow_entity(t_ns, &id[1], "world", v.at, v.planned, FORCE_SCALE, [1.0, 0.55, 0.0, 1.0]));
+                arrows.push(fx::arrow_entity(t_ns, &id[2], "world", v.at, v.sent, FORCE_SCALE, [0.1, 0.4, 1.0, 0.8]));
             }
-            match a.cholesky() {
-                Some(ch) => team += ch.inverse(),
-                None => team_ok = false,
-            }
-            let level = arm.power_cap.unwrap_or(tick.arms[k].power);
-            team_level += level;
-            let g = arm.grasp_point.as_ref().map_or([0.0; 3], |g| if planar { [g[0], 0.0, g[1]] } else { [g[0], g[1], g[2]] });
-            let at = [o.x + g[0], o.y + g[1], o.z + g[2]];
-            let ids = &self.viz_ids[k];
-            if let Some((axes, semi)) = ellipsoid_axes(&force_block(&a, planar), level) {
-                ell.push(fx::ellipsoid_entity(t_ns, &ids[0], "world", at, &axes, semi, [0.3, 0.7, 1.0, 0.25]));
-            }
-            let f = |v: &[f64]| if planar { [v[0], 0.0, v[1]] } else { [v[0], v[1], v[2]] };
-            let planned = f(&tick.arms[k].planned);
-            let sent = f(&tick.arms[k].transmitted);
-            arrows.push(fx::arrow_entity(t_ns, &ids[1], "world", at, planned, FORCE_SCALE, [1.0, 0.55, 0.0, 1.0]));
-            arrows.push(fx::arrow_entity(t_ns, &ids[2], "world", at, sent, FORCE_SCALE, [0.1, 0.4, 1.0, 0.8]));
-        }
-        if team_ok
-            && let Some(ch) = team.cholesky()
-            && let Some((axes, semi)) = ellipsoid_axes(&force_block(&ch.inverse(), planar), team_level)
-        {
-            // The identity padding of each A_k adds N to the unused block of the sum; the
-            // force block (top-left) is not affected.
-            ell.push(fx::ellipsoid_entity(t_ns, "ellipsoid/team", "world", [o.x, o.y, o.z], &axes, semi, [0.2, 1.0, 0.4, 0.2]));
-        }
-        self.fox(ell_ch, t_ns, fx::entities_update(ell))?;
-        self.fox(wr_ch, t_ns, fx::entities_update(arrows))?;
+            fx::entities_update(arrows)
+        })?;
         Ok(())
     }
 
@@ -380,11 +424,14 @@ impl Observer for McapObserver {
             self.last_scene_ns = Some(t_ns);
         }
         let (xpos, xquat) = (data.xpos(), data.xquat());
-        let list: Vec<(&str, &str, [f64; 3], [f64; 4])> =
-            self.frames.iter().enumerate().map(|(i, f)| ("world", f.as_str(), xpos[i + 1], xquat[i + 1])).collect();
-        let msg = fx::frame_transforms(t_ns, &list);
-        self.fox(tf, t_ns, msg)?;
-        Ok(())
+        let n = self.frames.len();
+        let poses: Vec<([f64; 3], [f64; 4])> = (1..=n).map(|b| (xpos[b], xquat[b])).collect();
+        let frames = self.frames.clone();
+        self.fox_built(tf, t_ns, move || {
+            let list: Vec<(&str, &str, [f64; 3], [f64; 4])> =
+                frames.iter().zip(&poses).map(|(f, (p, q))| ("world", f.as_str(), *p, *q)).collect();
+            fx::frame_transforms(t_ns, &list)
+        })
     }
 
     fn finish(&mut self, summary: &RunSummary) -> Result<Vec<String>, ObserverError> {
