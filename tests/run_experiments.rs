@@ -173,3 +173,38 @@ fn the_reference_point_is_the_point_that_tracks_the_trajectory() {
     assert!(s.tracking.position_max_m < 1e-4, "P tracking max {}", s.tracking.position_max_m);
     assert!(s.tracking.orientation_max_rad < 1e-3);
 }
+
+#[test]
+fn infeasible_caps_follow_the_policy_and_are_counted() {
+    // Caps of 200 (N m)^2 per arm, while holding the box needs about 330 per arm: no
+    // distribution meets them on any step.
+    let text = std::fs::read_to_string(experiment("tri_arm_circle")).unwrap().replace("power_cap: 2000.0", "power_cap: 200.0");
+    assert!(text.contains("power_cap: 200.0"));
+    let file = experiment("tri_arm_circle");
+    // Policy `balanced` (default): the run goes on with the balanced distribution; every step
+    // is counted and none of them counts as time over a cap (the caps were infeasible).
+    let mut exp = Experiment::parse(&file, text.clone()).unwrap();
+    exp.spec.duration = 0.5;
+    let dir = out_dir("infeasible_balanced");
+    let s = run(&plan(exp, Some(&dir)).unwrap(), None, RunOptions::default()).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.reason);
+    assert_eq!(s.solver.infeasible_steps, s.steps, "every step infeasible");
+    assert!(s.tracking.position_rms_m < 1e-3, "the balanced distribution still carries the box");
+    for a in &s.arms {
+        assert!(a.power_peak > 200.0, "{}: the caps cannot be met ({})", a.name, a.power_peak);
+        assert_eq!(a.time_over_cap_s, 0.0, "infeasible steps are not counted as over the cap");
+    }
+    // The balanced distribution loads every arm to the same fraction s* of its cap.
+    let ratios: Vec<f64> = s.arms.iter().map(|a| a.power_peak / a.power_cap.unwrap()).collect();
+    assert!(ratios.iter().all(|r| (r - ratios[0]).abs() < 0.05 * ratios[0]), "{ratios:?}");
+    // Policy `stop`: the run ends as failed at the first infeasible step, naming s*.
+    let mut exp = Experiment::parse(&file, text.replace("distributor:\n  method: dual", "distributor:\n  method: dual\n  on_infeasible: stop")).unwrap();
+    assert_eq!(exp.spec.distributor.on_infeasible, coload::experiment::spec::InfeasiblePolicy::Stop);
+    exp.spec.duration = 0.5;
+    let dir = out_dir("infeasible_stop");
+    let s = run(&plan(exp, Some(&dir)).unwrap(), None, RunOptions::default()).unwrap();
+    assert_eq!(s.status, RunStatus::Failed);
+    let reason = s.reason.unwrap();
+    assert!(reason.contains("caps infeasible") && reason.contains("cap scale needed"), "{reason}");
+    assert_eq!(s.stopped_at_s, Some(0.0));
+}
