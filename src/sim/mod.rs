@@ -6,6 +6,7 @@
 
 pub mod bridge;
 pub mod controller;
+pub mod measure;
 pub mod native;
 pub mod oracle;
 pub mod record_run;

@@ -27,13 +27,15 @@ use mujoco_rs::mujoco_c::{mjtDisableBit, mjtWarning};
 use mujoco_rs::prelude::*;
 use nalgebra::{DVector, Vector6};
 
-use super::controller::{ControlError, Controller, object_qacc, object_state};
-use super::oracle::{Oracle, weld_wrenches};
+use super::controller::{Controller, object_state};
+use super::measure::measure;
+pub use super::measure::rel_err;
+use super::oracle::Oracle;
 use super::run_setup::{RunPlan, SetupError};
 use crate::distributor::{Distribution, Distributor, Problem, Status};
 use crate::experiment::control::commanded_acceleration;
 use crate::experiment::spec::{InfeasiblePolicy, ModelChoice};
-use crate::report::summary::{Accumulators, ArmAccumulator, RunStatus, RunSummary, Total, worse};
+use crate::report::summary::{Accumulators, ArmAccumulator, RunStatus, RunSummary, Total};
 use crate::robot::math::pose_error;
 use crate::robot::{Pose, RigidMotion};
 
@@ -116,17 +118,6 @@ pub struct RunOptions {
     pub stop: Option<Arc<AtomicBool>>,
     /// Called with (step, total) about every 1 % of the run.
     pub progress: Option<Box<dyn FnMut(usize, usize)>>,
-}
-
-/// `max |a - b| / max(max |b|, 1)`, NaN as infinity.
-pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    if a.len() != b.len() {
-        return f64::INFINITY;
-    }
-    let d = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, worse);
-    let s = b.iter().map(|x| x.abs()).fold(1.0, worse);
-    let e = d / s;
-    if e.is_nan() { f64::INFINITY } else { e }
 }
 
 struct Stop {
@@ -454,61 +445,4 @@ fn settle(
     }
     data.set_time(0.0);
     Ok(())
-}
-
-/// The measurements of a recorded tick: fills `ticks`, updates `acc`, returns the stacked
-/// wrench error and the object-wrench error.
-#[allow(clippy::too_many_arguments)]
-fn measure(
-    plan: &RunPlan,
-    data: &MjData<Box<MjModel>>,
-    oracle: &mut Oracle,
-    ctl: &Controller,
-    d: &Distribution,
-    qpos: &[f64],
-    qvel: &[f64],
-    accel: &Vector6<f64>,
-    pose: &Pose,
-    qacc_cmd: &mut [f64],
-    ticks: &mut [ArmTick],
-    acc: &mut Accumulators,
-) -> Result<(f64, f64), ControlError> {
-    let lay = plan.scene.layout();
-    let welds = weld_wrenches(&plan.scene, data)?;
-    let (mut num, mut den) = (0.0, 0.0);
-    qacc_cmd.fill(0.0);
-    for (a, t) in lay.arms.iter().zip(&ctl.arms) {
-        for j in 0..a.n_joints() {
-            qacc_cmd[a.dof_adr[j]] = t.qdd[j];
-        }
-    }
-    object_qacc(lay, &pose.rot, accel, qacc_cmd);
-    let snap = oracle.evaluate(qpos, qvel, qacc_cmd)?;
-    let (mut jac_e, mut bias_e) = (0.0f64, 0.0f64);
-    for (k, tick) in ticks.iter_mut().enumerate() {
-        let t = &ctl.arms[k];
-        let planned = d.wrench(k);
-        let sent: &DVector<f64> = &welds[k];
-        num += (sent - &planned).norm_squared();
-        den += planned.norm_squared();
-        tick.q.clone_from(&t.q);
-        tick.qd.clone_from(&t.qd);
-        tick.qdd.clone_from(&t.qdd);
-        tick.tau.clear();
-        tick.tau.extend_from_slice(d.torques[k].as_slice());
-        tick.power = d.powers[k];
-        tick.power_cap = plan.arms[k].power_cap;
-        tick.utilisation = tick.power_cap.filter(|c| *c > 0.0).map(|c| tick.power / c);
-        tick.planned = planned.as_slice().to_vec();
-        tick.transmitted = sent.as_slice().to_vec();
-        tick.bias_rel_error = rel_err(&t.bias, snap.arms[k].bias.as_slice());
-        tick.jacobian_rel_error = rel_err(t.jacobian.as_slice(), snap.arms[k].jacobian.as_slice());
-        jac_e = worse(jac_e, tick.jacobian_rel_error);
-        bias_e = worse(bias_e, tick.bias_rel_error);
-    }
-    let obj_e = rel_err(ctl.object_wrench.as_slice(), snap.object_wrench.as_slice());
-    acc.push_model(jac_e, bias_e, obj_e);
-    let wrench_err = if den > 0.0 { (num / den).sqrt() } else { num.sqrt() };
-    acc.wrench.push(wrench_err);
-    Ok((wrench_err, obj_e))
 }
