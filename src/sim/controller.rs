@@ -10,7 +10,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 
-use super::bridge::{self, TaskSpace};
+use super::bridge;
 use super::oracle::{Oracle, OracleError};
 use super::run_setup::ArmPlan;
 use super::scene::{Layout, ObjectJoints};
@@ -118,8 +118,9 @@ impl Controller {
     }
 
     /// Compute every arm's terms and `w_obj` at the state `(qpos, qvel)` for the commanded
-    /// object acceleration `accel` (world, at `O`); `pose`/`twist` are the object's measured
-    /// ones. With the MuJoCo model, `qacc` is scratch (nv) and `oracle` is evaluated twice.
+    /// object acceleration `accel` (world, at `O`), then set this step's distribution problem
+    /// ([`Controller::problem`]); `pose`/`twist` are the object's measured ones. With the
+    /// MuJoCo model, `qacc` is scratch (nv) and `oracle` is evaluated twice.
     ///
     /// # Errors
     /// [`ControlError`] naming the arm.
@@ -127,6 +128,7 @@ impl Controller {
     pub fn compute(
         &mut self,
         lay: &Layout,
+        plans: &[ArmPlan],
         qpos: &[f64],
         qvel: &[f64],
         pose: &Pose,
@@ -146,7 +148,14 @@ impl Controller {
             }
         }
         match self.choice {
-            ModelChoice::Native => self.native_terms(lay.task, rows, &o, accel)?,
+            ModelChoice::Native => {
+                self.native_terms(rows, &o, accel)?;
+                let motion = RigidMotion { pose: *pose, twist: *twist, accel: *accel };
+                let w = self.native.object.wrench(&motion, &self.native.gravity)?;
+                for (r, &row) in rows.iter().enumerate() {
+                    self.object_wrench[r] = w[row];
+                }
+            }
             ModelChoice::Mujoco => {
                 // Pass 1 at qacc = 0: J, Jdot qdot. Pass 2 at the commanded qacc: C_k, w_obj.
                 qacc.fill(0.0);
@@ -176,11 +185,10 @@ impl Controller {
                 }
             }
         }
-        let _ = twist;
-        Ok(())
+        Ok(self.update_problem(plans)?)
     }
 
-    fn native_terms(&mut self, task: TaskSpace, rows: &[usize], o: &Vector3<f64>, accel: &Vector6<f64>) -> Result<(), ControlError> {
+    fn native_terms(&mut self, rows: &[usize], o: &Vector3<f64>, accel: &Vector6<f64>) -> Result<(), ControlError> {
         let m = rows.len();
         let mut rhs = [0.0; 6];
         for (k, arm) in self.native.arms.iter().enumerate() {
@@ -204,21 +212,6 @@ impl Controller {
             let g = arm.grasp_pose(st)?.pos - o;
             set_grasp(&mut t.grasp_point, &g);
         }
-        let _ = task;
-        Ok(())
-    }
-
-    /// The object wrench from the native model (the MuJoCo model sets it in `compute`).
-    ///
-    /// # Errors
-    /// A non-finite motion.
-    pub fn native_object_wrench(&mut self, lay: &Layout, motion: &RigidMotion) -> Result<(), ControlError> {
-        if self.choice == ModelChoice::Native {
-            let w = self.native.object.wrench(motion, &self.native.gravity)?;
-            for (r, &row) in lay.task.rows().iter().enumerate() {
-                self.object_wrench[r] = w[row];
-            }
-        }
         Ok(())
     }
 
@@ -227,7 +220,7 @@ impl Controller {
     ///
     /// # Errors
     /// [`InputError`] (a non-finite term), naming the arm and field.
-    pub fn update_problem(&mut self, plans: &[ArmPlan]) -> Result<(), InputError> {
+    fn update_problem(&mut self, plans: &[ArmPlan]) -> Result<(), InputError> {
         if self.problem.is_none() {
             let arms = self
                 .arms
@@ -256,10 +249,10 @@ impl Controller {
         Ok(())
     }
 
-    /// The problem of the last [`Controller::update_problem`].
+    /// The problem of the last successful [`Controller::compute`].
     ///
     /// # Panics
-    /// Before the first successful update.
+    /// Before the first successful compute.
     pub fn problem(&self) -> &Problem {
         self.problem.as_ref().expect("update_problem first")
     }

@@ -11,19 +11,9 @@ use super::oracle::{Oracle, weld_wrenches};
 use super::run::ArmTick;
 use super::run_setup::RunPlan;
 use crate::distributor::Distribution;
+use super::validate::rel_err;
 use crate::report::summary::{Accumulators, worse};
 use crate::robot::Pose;
-
-/// `max |a - b| / max(max |b|, 1)`, NaN as infinity.
-pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    if a.len() != b.len() {
-        return f64::INFINITY;
-    }
-    let d = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, worse);
-    let s = b.iter().map(|x| x.abs()).fold(1.0, worse);
-    let e = d / s;
-    if e.is_nan() { f64::INFINITY } else { e }
-}
 
 /// The measurements of a recorded tick: fills `ticks`, updates `acc`, returns the stacked
 /// wrench error and the object-wrench error.

@@ -29,7 +29,6 @@ use nalgebra::{DVector, Vector6};
 
 use super::controller::{Controller, object_state};
 use super::measure::measure;
-pub use super::measure::rel_err;
 use super::oracle::Oracle;
 use super::run_setup::{RunPlan, SetupError};
 use crate::distributor::{Distribution, Distributor, Problem, Status};
@@ -217,12 +216,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
             warm0.copy_from_slice(data.qacc_warmstart());
         }
         // Controller terms, the problem and the distribution.
-        let motion = RigidMotion { pose, twist, accel };
-        let terms = ctl
-            .compute(lay, data.qpos(), data.qvel(), &pose, &twist, &accel, &mut oracle, &mut scratch)
-            .and_then(|()| ctl.native_object_wrench(lay, &motion))
-            .and_then(|()| Ok(ctl.update_problem(&plan.arms)?));
-        match terms {
+        match ctl.compute(lay, &plan.arms, data.qpos(), data.qvel(), &pose, &twist, &accel, &mut oracle, &mut scratch) {
             Ok(()) => {}
             Err(e) => {
                 stop = Some(Stop { status: RunStatus::Failed, reason: format!("controller at t = {t:.4} s: {e}") });
@@ -428,11 +422,8 @@ fn settle(
         data.step1();
         let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
         let (accel, _) = commanded_acceleration(&rest, &pose, &twist, &spec.control.feedback);
-        let motion = RigidMotion { pose, twist, accel };
-        ctl.compute(lay, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
-            .and_then(|()| ctl.native_object_wrench(lay, &motion))
+        ctl.compute(lay, &plan.arms, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
             .map_err(|e| format!("controller while settling: {e}"))?;
-        ctl.update_problem(&plan.arms).map_err(|e| format!("controller while settling: {e}"))?;
         let d = distributor.solve(ctl.problem(), spec.distributor.method).map_err(|e| format!("distributor while settling: {e}"))?;
         if d.status == Status::Singular {
             return Err("distributor singular while settling".into());

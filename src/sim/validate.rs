@@ -50,6 +50,7 @@ use nalgebra::{DMatrix, Matrix3, Vector3, Vector6};
 use serde::Serialize;
 
 use super::bridge::{self, TaskSpace};
+use crate::report::summary::worse;
 use super::native::{self, NativeBuildError, NativeScene};
 use super::oracle::{Oracle, OracleError};
 use super::scene::{ObjectJoints, Scene, SceneError};
@@ -576,14 +577,9 @@ pub fn validate_with(scene: &Scene, native: &NativeScene, opts: &ValidateOptions
     })
 }
 
-/// The larger of two errors, NaN counting as infinite.
-fn worse(a: f64, b: f64) -> f64 {
-    let nan_inf = |x: f64| if x.is_nan() { f64::INFINITY } else { x };
-    nan_inf(a).max(nan_inf(b))
-}
-
 /// `max |n - m| / max(max |m|, 1)` over the entries (equal lengths); NaN becomes infinity.
-fn rel_err(native: &[f64], mujoco: &[f64]) -> f64 {
+/// The error norm of `validate` and of `coload run`'s model agreement.
+pub fn rel_err(native: &[f64], mujoco: &[f64]) -> f64 {
     if native.len() != mujoco.len() {
         return f64::INFINITY;
     }
