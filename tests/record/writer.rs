@@ -1,8 +1,7 @@
 //! `Recorder`: what it writes is read back with the `mcap` crate (MessageStream, Summary) and
 //! decoded with foxglove's protobuf types; its errors (time order, NaN, I/O) are `Err`s.
 
-#[path = "record_common.rs"]
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 

@@ -4,7 +4,7 @@
 //! caller-owned result) kept across the whole sequence; its error behaviour; and that the
 //! closed-form methods allocate nothing once warm (counted by a per-thread allocator shim).
 
-mod common;
+use crate::common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

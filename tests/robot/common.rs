@@ -1,4 +1,4 @@
-//! Shared fixtures for the `robot_*` tests: inline MJCF models that follow the scene naming
+//! Shared fixtures for the `robot` tests: inline MJCF models that follow the scene naming
 //! convention, seeded random states, and error measures.
 #![allow(dead_code)]
 

@@ -1,7 +1,7 @@
 //! `unconstrained` (29)-(38) and `equal`, against analytic cases and an independent dense KKT
 //! solve; the reduction (23)-(27); the internal-wrench decomposition; singular arms.
 
-mod common;
+use crate::common;
 
 use coload::distributor::{Arm, Method, Problem, Status};
 use common::{solve, a_matrix, kkt_oracle, random_jacobian, random_problem, rel, rng};

@@ -6,7 +6,7 @@
 //! the slide-joint arm of `SLIDE_XML` (5 joints, two bodies with two joints each).
 #![cfg(feature = "sim")]
 
-mod robot_common;
+use crate::common as robot_common;
 
 use coload::robot::math::so3_log;
 use coload::robot::{Arm, ArmState};

@@ -4,7 +4,7 @@
 //! original variables (`tau_k = C_k + J_k^T F_k`, `A_k = J_k W_k J_k^T` rebuilt here), weak and
 //! strong duality through a dense weighted least-squares solve, and hand-computed optima.
 
-mod common;
+use crate::common;
 
 use coload::distributor::{Arm, Distribution, Method, Problem, Status};
 use common::{power, solve, torque, weight_matrix, well_conditioned_jacobian};

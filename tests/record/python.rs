@@ -3,8 +3,7 @@
 //! breaks its schema, and a cut-off file, fail. Runs `scripts/install_pytools.sh` first, which
 //! installs `.pytools/` from PyPI if it is missing.
 
-#[path = "record_common.rs"]
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

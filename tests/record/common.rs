@@ -1,5 +1,5 @@
-//! Shared fixture of the `record_*` tests (included with `#[path]`; this target itself has no
-//! tests): a sample run written with [`Recorder`], and the messages it must hold.
+//! Shared fixture of the `record` tests: a sample run written with [`Recorder`], and the
+//! messages it must hold.
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;

@@ -3,8 +3,7 @@
 //! output must be a finished, indexed file holding exactly the messages of the complete
 //! chunks, which are read from the ORIGINAL file's chunk index for comparison.
 
-#[path = "record_common.rs"]
-mod common;
+use crate::common;
 
 use std::collections::HashMap;
 

@@ -4,7 +4,7 @@
 //! for unreachable targets.
 #![cfg(feature = "sim")]
 
-mod robot_common;
+use crate::common as robot_common;
 
 use coload::robot::ik::IkOptions;
 use coload::robot::math::{Pose, pose_error};

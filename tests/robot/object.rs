@@ -4,7 +4,7 @@
 //! and MuJoCo's `mj_inverse` for a free body and for a planar (slide x, slide z, hinge y) body,
 //! both with offset, rotated inertial frames.
 
-mod robot_common;
+use crate::common as robot_common;
 
 use coload::robot::math::so3_exp;
 use coload::robot::{ObjectKind, Pose, RigidMotion, RigidObject};

@@ -2,7 +2,7 @@
 //! wrenches to 1e-8 relative where caps do not bind, and to solver tolerance where they do;
 //! `balanced`'s `s*` is the same whichever capped method reports it.
 
-mod common;
+use crate::common;
 
 use coload::distributor::{Arm, Distribution, Method, Problem, Status};
 use common::{solve, random_problem, rng};

@@ -1,8 +1,7 @@
 //! `inspect` on a finished file (from its summary) and on a cut-off one (linear scan), with
 //! the figures compared against what was written.
 
-#[path = "record_common.rs"]
-mod common;
+use crate::common;
 
 use coload::record::{RecordOptions, StopReason, inspect, recover, recovered_name};
 use common::*;

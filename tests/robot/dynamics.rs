@@ -5,7 +5,7 @@
 //! states of the three arms in `TEAM_XML` and the slide-joint arm of `SLIDE_XML`.
 #![cfg(feature = "sim")]
 
-mod robot_common;
+use crate::common as robot_common;
 
 use coload::robot::Arm;
 use coload::sim::native::build_scene;

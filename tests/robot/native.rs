@@ -3,7 +3,7 @@
 //! body, joint or site concerned.
 #![cfg(feature = "sim")]
 
-mod robot_common;
+use crate::common as robot_common;
 
 use coload::sim::native::{ArmSpec, NativeBuildError, build_arm, build_object, build_scene, gravity, scene_arm};
 use mujoco_rs::mujoco_c::mjtDisableBit;

@@ -9,7 +9,7 @@
 //! (5) the planar arm with a planar object; (6) a singular configuration is refused.
 #![cfg(feature = "sim")]
 
-mod robot_common;
+use crate::common as robot_common;
 
 use coload::robot::closed_chain::{ClosedChainOptions, arm_motion, closed_chain};
 use coload::robot::ik::IkOptions;

@@ -7,7 +7,7 @@
 //! support-function bound `(w . alpha / sum_k sqrt(P_k,max w^T A_k^-1 w))^2 <= s*` (zero bias);
 //! and brute force: no small perturbation `F_k + eps d_k`, `sum d_k = 0`, lowers the max ratio.
 
-mod common;
+use crate::common;
 
 use coload::distributor::{Arm, Distribution, Method, Problem, Status};
 use common::{power, solve, weight_matrix, well_conditioned_jacobian};

@@ -1,0 +1,7 @@
+//! Experiment files and trajectories (`src/experiment/`): analytic trajectories against finite
+//! differences, and every error of a bad experiment file naming its file, line, column and field.
+//!
+//! `cargo test --test experiment` runs them all; `cargo test --test experiment errors::` one module.
+
+mod errors;
+mod trajectory;

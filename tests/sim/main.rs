@@ -1,0 +1,14 @@
+//! Everything that steps or queries MuJoCo (`src/sim/`; the `sim` feature): scenes, the oracle,
+//! validation of the native model, and real runs of `coload run` with their MCAP files.
+//!
+//! `cargo test --test sim` runs them all; `cargo test --test sim run_mcap::` one module.
+#![cfg(feature = "sim")]
+
+mod oracle_terms;
+mod oracle_welds;
+mod run_experiments;
+mod run_mcap;
+mod scene_errors;
+mod scene_load;
+mod smoke;
+mod validate;
