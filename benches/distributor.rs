@@ -10,13 +10,13 @@
 //!   iterations, the control-loop usage (no allocation for `unconstrained` and `equal` once
 //!   warm). Both return the same distribution.
 //!
-//! Problems: random well-conditioned 6 x 6 Jacobians and biases (tests/common), the object
+//! Problems: random well-conditioned 6 x 6 Jacobians and biases (tests/distributor/common.rs), the object
 //! wrench of a 2 kg box plus a random disturbance; caps at 0.8 x the unconstrained per-arm
 //! power for every third arm (so caps bind) and 3 x for the rest. `paper` is exponential in
 //! N: it runs up to N = 8 (N = 16 would visit up to 65,536 subsets). About 70 cases at
 //! ~2 s each: under 5 minutes in all (`-- --measurement-time 3` for steadier medians: ~5 min).
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/distributor/common.rs"]
 mod common;
 
 use std::hint::black_box;

@@ -17,7 +17,7 @@
 //! `h` is a norm (a sum of the norms `sqrt(p_k) ||z||_{A_k^-1}`), the support function of
 //! the Minkowski sum of the cap ellipsoids `{f : f^T A_k f <= p_k}`: this is the statement
 //! that `alpha` lies in `sqrt(t)` times that sum iff `t >= s*` (THEORY.md), and
-//! `s* = (max_z alpha . z / h(z))^2` (the support-function bound of `tests/balanced.rs`).
+//! `s* = (max_z alpha . z / h(z))^2` (the support-function bound of `tests/distributor/balanced.rs`).
 //!
 //! **Derivatives.** With `w_k = A_k^-1 z`, `e_k = sqrt(p_k / q_k)`: `grad h = g = sum_k e_k
 //! w_k`, `hess h = S = sum_k e_k (A_k^-1 - w_k w_k^T / q_k)` (positive semidefinite, null
