@@ -275,6 +275,33 @@ fn chunk_size_splits_chunks_and_compression_is_applied() {
 }
 
 #[test]
+fn an_earlier_file_is_replaced_not_truncated() {
+    // Re-running into the same folder unlinks the old file (ext4 flushes a truncated and
+    // rewritten file on close): a hard link to the old run keeps the old run whole.
+    let dir = test_dir("writer_replace");
+    let path = dir.join("run.mcap");
+    let keep = dir.join("previous.mcap");
+    let _ = std::fs::remove_file(&keep);
+    let write = |n: u64| {
+        let mut rec = Recorder::create(&path, RecordOptions::default()).unwrap();
+        let ch = rec.json_channel("/x", "X", &serde_json::json!({"type": "object"})).unwrap();
+        for i in 0..n {
+            rec.write_json(ch, i, &serde_json::json!({"i": i})).unwrap();
+        }
+        rec.finish().unwrap();
+    };
+    write(7);
+    std::fs::hard_link(&path, &keep).unwrap();
+    write(3);
+    let count = |p: &std::path::Path| {
+        let bytes = std::fs::read(p).unwrap();
+        mcap::Summary::read(&bytes).unwrap().expect("summary").stats.unwrap().message_count
+    };
+    assert_eq!(count(&path), 3);
+    assert_eq!(count(&keep), 7, "the earlier run was overwritten in place");
+}
+
+#[test]
 fn dropping_without_finish_still_finishes() {
     let dir = test_dir("writer_drop");
     let path = dir.join("dropped.mcap");
