@@ -73,6 +73,9 @@ pub(crate) fn check_finite(
     field: &str,
     values: &[f64],
 ) -> Result<(), InputError> {
+    if all_finite(values) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(InputError::NotFinite {
@@ -81,4 +84,11 @@ pub(crate) fn check_finite(
             value: values[i],
         }),
     }
+}
+
+/// Whether every value is finite: a branch-free pass (it vectorises; the control loop checks
+/// every Jacobian and bias each step), the position being looked up only on failure.
+#[inline]
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(true, |ok, v| ok & v.is_finite())
 }

@@ -297,5 +297,6 @@ fn run<D: DimName>(
     if sol.cap_multipliers.len() != problem.n_arms() {
         sol.cap_multipliers.resize(problem.n_arms(), 0.0);
     }
-    solution::finish_into(problem, reduced, method, sol, settings.internal_length, out)
+    let internal = settings.report_internal_wrench.then_some(settings.internal_length);
+    solution::finish_into(problem, reduced, method, sol, internal, out)
 }

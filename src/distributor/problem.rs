@@ -164,6 +164,9 @@ impl Arm {
 /// allocation unless there is an error).
 fn check_jacobian(arm: &str, j: &DMatrix<f64>) -> Result<(), InputError> {
     let m = j.nrows();
+    if super::error::all_finite(j.as_slice()) {
+        return Ok(());
+    }
     match j.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(idx) => {

@@ -256,13 +256,14 @@ fn reshape(m: &mut DMatrix<f64>, rows: usize, cols: usize) {
 /// Build the full distribution from a reduced solution, writing every field of `out` (its
 /// vectors and matrices are reused: no allocation when N, every `n_k` and m are those of the
 /// previous call, apart from new active-set names and solver notes). `sol.notes` is drained
-/// into `out.notes`; the rest of `sol` is left as it was.
+/// into `out.notes`; the rest of `sol` is left as it was. `internal_length` is rho of the
+/// internal-wrench split (`internal.rs`), or `None` to skip it (`internal_wrench` m x 0).
 pub(crate) fn finish_into<D: DimName>(
     problem: &Problem,
     reduced: &Reduced<D>,
     method: Method,
     sol: &mut ReducedSolution<D>,
-    internal_length: f64,
+    internal_length: Option<f64>,
     out: &mut Distribution,
 ) where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
@@ -384,8 +385,11 @@ pub(crate) fn finish_into<D: DimName>(
             equality.extend_from_slice(nu.as_slice());
         }
     }
-    super::internal::internal_wrenches_into(problem, &out.wrenches, internal_length, &mut out.internal_wrench);
     out.internal_wrench_norm.clear();
+    match internal_length {
+        Some(rho) => super::internal::internal_wrenches_into(problem, &out.wrenches, rho, &mut out.internal_wrench),
+        None => reshape(&mut out.internal_wrench, m, 0),
+    }
     if out.internal_wrench.ncols() > 0 {
         let norm = |c: &[f64]| c.iter().map(|x| x * x).sum::<f64>().sqrt();
         out.internal_wrench_norm.extend(out.internal_wrench.as_slice().chunks_exact(m).map(norm));

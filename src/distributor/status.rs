@@ -125,6 +125,11 @@ pub struct Settings {
     /// saves a Newton solve per call when the caps do not bind; the control loop of
     /// `coload run` uses false between recorded ticks.
     pub report_cap_scale: bool,
+    /// Report the internal (squeezing) wrenches (`internal.rs`) on every result. Default true.
+    /// With false, `internal_wrench` is m x 0 and `internal_wrench_norm` empty, which saves the
+    /// decomposition (a few hundred ns at N = 3); the control loop of `coload run` uses false
+    /// between recorded ticks.
+    pub report_internal_wrench: bool,
 }
 
 impl Default for Settings {
@@ -136,6 +141,7 @@ impl Default for Settings {
             paper_max_arms: 12,
             internal_length: 1.0,
             report_cap_scale: true,
+            report_internal_wrench: true,
         }
     }
 }

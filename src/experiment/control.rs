@@ -60,11 +60,18 @@ pub const MIN_PIVOT_RATIO: f64 = 1e-10;
 const MAX_M: usize = 6;
 
 /// Solve the m x m system `a x = b` in place by Gaussian elimination with partial pivoting
-/// (`a` row-major, m <= 6). Returns the pivot ratio.
-fn lu_solve(a: &mut [[f64; MAX_M]; MAX_M], b: &mut [f64; MAX_M], m: usize) -> Result<(), SingularJacobian> {
+/// (`a` row-major, m <= M). Returns the pivot ratio. Called with `m == M` for the task sizes
+/// 3 and 6, so that the loops have constant bounds (unrolled, no bounds checks).
+#[inline(always)]
+fn lu_solve<const M: usize>(a: &mut [[f64; M]; M], b: &mut [f64; M], m: usize) -> Result<(), SingularJacobian> {
     let (mut pmin, mut pmax) = (f64::INFINITY, 0.0f64);
     for c in 0..m {
-        let p = (c..m).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs())).unwrap_or(c);
+        let mut p = c;
+        for i in c + 1..m {
+            if a[i][c].abs() > a[p][c].abs() {
+                p = i;
+            }
+        }
         a.swap(c, p);
         b.swap(c, p);
         let piv = a[c][c];
@@ -75,12 +82,10 @@ fn lu_solve(a: &mut [[f64; MAX_M]; MAX_M], b: &mut [f64; MAX_M], m: usize) -> Re
         }
         for r in c + 1..m {
             let f = a[r][c] / piv;
-            if f != 0.0 {
-                for k in c..m {
-                    a[r][k] -= f * a[c][k];
-                }
-                b[r] -= f * b[c];
+            for k in c..m {
+                a[r][k] -= f * a[c][k];
             }
+            b[r] -= f * b[c];
         }
     }
     let ratio = pmin / pmax;
@@ -95,6 +100,21 @@ fn lu_solve(a: &mut [[f64; MAX_M]; MAX_M], b: &mut [f64; MAX_M], m: usize) -> Re
         b[c] = s / a[c][c];
     }
     Ok(())
+}
+
+/// [`lu_solve`] specialised on the task sizes 6 and 3.
+fn solve_task(a: &mut [[f64; MAX_M]; MAX_M], b: &mut [f64; MAX_M], m: usize) -> Result<(), SingularJacobian> {
+    match m {
+        MAX_M => lu_solve::<MAX_M>(a, b, MAX_M),
+        3 => {
+            let mut a3 = [[a[0][0], a[0][1], a[0][2]], [a[1][0], a[1][1], a[1][2]], [a[2][0], a[2][1], a[2][2]]];
+            let mut b3 = [b[0], b[1], b[2]];
+            lu_solve::<3>(&mut a3, &mut b3, 3)?;
+            b[..3].copy_from_slice(&b3);
+            Ok(())
+        }
+        _ => lu_solve::<MAX_M>(a, b, m),
+    }
 }
 
 /// `qddot` of one arm (see the module docs). `jac(r, c)` gives entry (r, c) of the m x n task
@@ -122,7 +142,7 @@ pub fn joint_acceleration(
             }
         }
         b[..m].copy_from_slice(rhs);
-        lu_solve(&mut a, &mut b, m)?;
+        solve_task(&mut a, &mut b, m)?;
         out.copy_from_slice(&b[..m]);
         return Ok(());
     }
@@ -137,7 +157,7 @@ pub fn joint_acceleration(
         let jqd: f64 = (0..n).map(|i| jac(r, i) * qd[i]).sum();
         b[r] = rhs[r] + damping * jqd;
     }
-    lu_solve(&mut a, &mut b, m)?;
+    solve_task(&mut a, &mut b, m)?;
     for (i, o) in out.iter_mut().enumerate() {
         *o = (0..m).map(|r| jac(r, i) * b[r]).sum::<f64>() - damping * qd[i];
     }

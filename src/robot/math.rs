@@ -120,10 +120,20 @@ pub fn matrix_to_quat(r: &Matrix3<f64>) -> [f64; 4] {
 }
 
 /// Rotation by `angle` (rad) about the unit vector `axis` (Rodrigues' formula).
+///
+/// `I + sin(angle) [u]x + (1 - cos(angle)) [u]x^2`, with `[u]x^2 = u u^T - |u|^2 I` written
+/// out (no 3 x 3 products: this runs once per joint per step in forward kinematics).
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
-    let k = skew(axis);
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    let n2 = x * x + y * y + z * z;
+    let (txy, txz, tyz) = (t * x * y, t * x * z, t * y * z);
+    Matrix3::new(
+        1.0 + t * (x * x - n2), txy - s * z, txz + s * y,
+        txy + s * z, 1.0 + t * (y * y - n2), tyz - s * x,
+        txz - s * y, tyz + s * x, 1.0 + t * (z * z - n2),
+    )
 }
 
 /// The SO(3) exponential: rotation by `|w|` (rad) about `w / |w|`.
@@ -258,6 +268,21 @@ mod tests {
             let w = Vector3::new(0.3, -0.5, 0.81).normalize() * th;
             let back = so3_log(&so3_exp(&w));
             assert!((back - w).norm() < 1e-12 * (1.0 + th), "th {th}: {back:?} vs {w:?}");
+        }
+    }
+
+    #[test]
+    fn axis_angle_matches_nalgebra_and_the_skew_form() {
+        for (i, &th) in [0.0, 1e-9, 0.4, -1.3, 2.9, 7.0].iter().enumerate() {
+            let u = Vector3::new(0.3 + i as f64, -0.5, 0.81 - 0.2 * i as f64).normalize();
+            let r = axis_angle(&u, th);
+            let want = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(u), th);
+            assert!((r - want.matrix()).amax() < 1e-15, "th {th}: {r} vs {want}");
+            // The general form I + s K + (1 - c) K^2 also for a non-unit axis.
+            let v = u * 1.7;
+            let k = skew(&v);
+            let skew_form = Matrix3::identity() + k * th.sin() + k * k * (1.0 - th.cos());
+            assert!((axis_angle(&v, th) - skew_form).amax() < 1e-14, "th {th}");
         }
     }
 

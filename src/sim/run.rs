@@ -142,9 +142,14 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     let mut oracle = Oracle::new(scene).map_err(|e| alloc(e.to_string()))?;
     let mut ctl = Controller::new(spec.control.model, plan.native.clone(), lay, spec.control.null_space_damping);
     // Two distributors: between recorded ticks s* is only computed when the method needs it
-    // (`report_cap_scale: false`); at ticks it is always reported (same solution otherwise).
+    // (`report_cap_scale: false`) and the internal wrenches are skipped (they are recorded
+    // only); at ticks both are reported (same solution otherwise).
     let mut distributor = Distributor::new(spec.distributor.settings.clone()).map_err(|e| alloc(e.to_string()))?;
-    let quiet_settings = crate::distributor::Settings { report_cap_scale: false, ..spec.distributor.settings.clone() };
+    let quiet_settings = crate::distributor::Settings {
+        report_cap_scale: false,
+        report_internal_wrench: false,
+        ..spec.distributor.settings.clone()
+    };
     let mut quiet = Distributor::new(quiet_settings).map_err(|e| alloc(e.to_string()))?;
     let method = spec.distributor.method;
     let (nq, nv) = (lay.nq, lay.nv);

@@ -285,3 +285,25 @@ fn report_cap_scale_false_skips_s_star_only_when_caps_do_not_bind() {
     assert_eq!(a.cap_scale_needed.is_some(), b.cap_scale_needed.is_some());
     assert!((&a.wrenches - &b.wrenches).amax() < 1e-9);
 }
+
+/// `report_internal_wrench: false` leaves the internal wrenches out (m x 0, no norms) with the
+/// same distribution; a distributor that reports them again gives the default's values.
+#[test]
+fn report_internal_wrench_false_skips_only_the_internal_split() {
+    use coload::distributor::{Method, Settings};
+    let p = random_problem(77, 4, 6, 6);
+    let mut on = Distributor::new(Settings::default()).unwrap();
+    let mut off = Distributor::new(Settings { report_internal_wrench: false, ..Settings::default() }).unwrap();
+    for m in [Method::Unconstrained, Method::Dual, Method::Equal] {
+        let a = on.solve(&p, m).unwrap().clone();
+        let b = off.solve(&p, m).unwrap().clone();
+        assert_eq!(a.internal_wrench.shape(), (6, 4), "{m}");
+        assert_eq!(a.internal_wrench_norm.len(), 4, "{m}");
+        // `equal` has none by construction (without grasp points F_int = F_k - w_obj / N).
+        assert_eq!(a.internal_wrench.amax() > 1e-9, m != Method::Equal, "{m}: internal part");
+        assert_eq!(b.internal_wrench.shape(), (6, 0), "{m}");
+        assert!(b.internal_wrench_norm.is_empty(), "{m}");
+        assert_eq!(a.wrenches, b.wrenches, "{m}: same distribution");
+        assert_eq!(a.powers, b.powers, "{m}");
+    }
+}
