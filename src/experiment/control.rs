@@ -63,6 +63,7 @@ const MAX_M: usize = 6;
 /// (`a` row-major, m <= M). Returns the pivot ratio. Called with `m == M` for the task sizes
 /// 3 and 6, so that the loops have constant bounds (unrolled, no bounds checks).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // rows r and c of one array are read and written together
 fn lu_solve<const M: usize>(a: &mut [[f64; M]; M], b: &mut [f64; M], m: usize) -> Result<(), SingularJacobian> {
     let (mut pmin, mut pmax) = (f64::INFINITY, 0.0f64);
     for c in 0..m {
@@ -89,6 +90,7 @@ fn lu_solve<const M: usize>(a: &mut [[f64; M]; M], b: &mut [f64; M], m: usize) -
         }
     }
     let ratio = pmin / pmax;
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN ratio must fail too
     if !(ratio >= MIN_PIVOT_RATIO) {
         return Err(SingularJacobian { pivot_ratio: ratio });
     }
@@ -148,6 +150,7 @@ pub fn joint_acceleration(
     }
     // Redundant: x = J^T y with (J J^T) y = rhs + d J qd, then x -= d qd. This equals
     // J^+ rhs - d (I - J^+ J) qd.
+    #[allow(clippy::needless_range_loop)] // a[r][c] and a[c][r] are both written
     for r in 0..m {
         for c in 0..=r {
             let s: f64 = (0..n).map(|i| jac(r, i) * jac(c, i)).sum();

@@ -390,8 +390,7 @@ mod tests {
         }
         assert!((r.rms() - (12.5f64).sqrt()).abs() < 1e-15);
         assert_eq!(r.max(), 4.0);
-        let mut a = Accumulators::default();
-        a.solve_ns = (1..=100).rev().collect();
+        let a = Accumulators { solve_ns: (1..=100).rev().collect(), ..Accumulators::default() };
         let s = a.solver("dual");
         assert_eq!((s.median_ns, s.p99_ns, s.max_ns), (51, 99, 100));
     }

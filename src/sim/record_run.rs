@@ -65,6 +65,7 @@ struct Channels {
 
 /// Where encoded messages go: the recorder itself, or its writer thread
 /// (`record.writer_thread`).
+#[allow(clippy::large_enum_variant)] // one per run, never moved in the loop
 enum Sink {
     Direct { rec: Recorder, spare: Vec<u8> },
     Thread(Background),
@@ -286,12 +287,11 @@ fn force_block(q: &Matrix6<f64>, planar: bool) -> Matrix3<f64> {
 fn ellipsoid_axes(q: &Matrix3<f64>, level: f64) -> Option<(Matrix3<f64>, [f64; 3])> {
     let e = SymmetricEigen::new(*q);
     let mut semi = [0.0; 3];
-    for i in 0..3 {
-        let l = e.eigenvalues[i];
+    for (s, &l) in semi.iter_mut().zip(e.eigenvalues.iter()) {
         if !(l > 0.0 && level > 0.0) {
             return None;
         }
-        semi[i] = ((level / l).sqrt() * FORCE_SCALE).min(10.0);
+        *s = ((level / l).sqrt() * FORCE_SCALE).min(10.0);
     }
     semi.iter().all(|s| s.is_finite()).then_some((e.eigenvectors, semi))
 }

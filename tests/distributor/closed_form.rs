@@ -55,8 +55,8 @@ fn diagonal_arms_split_per_axis_in_inverse_proportion() {
     for j in 0..3 {
         let inv: Vec<f64> = dk.iter().map(|d| 1.0 / (d[j] * d[j])).collect();
         let s: f64 = inv.iter().sum();
-        for k in 0..3 {
-            let want = inv[k] / s * w[j];
+        for (k, inv_k) in inv.iter().enumerate() {
+            let want = inv_k / s * w[j];
             assert!((d.wrenches[(j, k)] - want).abs() < 1e-12, "axis {j} arm {k}");
         }
         p_min += w[j] * w[j] / s; // (29) alpha^T M^-1 alpha, M diagonal
@@ -98,10 +98,10 @@ fn redundant_weighted_arms_match_the_dense_kkt_oracle() {
         let p = Problem::new(w, arms).unwrap();
         let d = solve(&p, Method::Unconstrained);
         let oracle = kkt_oracle(&p);
-        for k in 0..3 {
-            assert!(rel(&d.wrench(k), &oracle[k]) < 1e-9, "trial {trial} arm {k}");
+        for (k, want) in oracle.iter().enumerate() {
+            assert!(rel(&d.wrench(k), want) < 1e-9, "trial {trial} arm {k}");
             let arm = &p.arms()[k];
-            let tau = &arm.bias + arm.jacobian.transpose() * &oracle[k];
+            let tau = &arm.bias + arm.jacobian.transpose() * want;
             let pw: f64 = (0..arm.joints()).map(|j| arm.weight_of(j) * tau[j] * tau[j]).sum();
             assert!((d.powers[k] - pw).abs() < 1e-8 * pw.max(1.0));
         }
@@ -113,8 +113,8 @@ fn planar_problem_and_stationarity() {
     let p = random_problem(11, 5, 3, 3);
     let d = solve(&p, Method::Unconstrained);
     let oracle = kkt_oracle(&p);
-    for k in 0..5 {
-        assert!(rel(&d.wrench(k), &oracle[k]) < 1e-10);
+    for (k, want) in oracle.iter().enumerate() {
+        assert!(rel(&d.wrench(k), want) < 1e-10);
     }
     // Stationarity: 2 A_k f_k + nu = 0 with f_k = F_k + J^-T C_k, the same nu for every arm.
     let nu = DVector::from_vec(d.multipliers.equality.clone());
@@ -252,8 +252,8 @@ proptest! {
         let d = solve(&p, Method::Unconstrained);
         prop_assert_eq!(d.status, Status::Optimal);
         let oracle = kkt_oracle(&p);
-        for k in 0..n_arms {
-            prop_assert!(rel(&d.wrench(k), &oracle[k]) < 1e-8);
+        for (k, want) in oracle.iter().enumerate() {
+            prop_assert!(rel(&d.wrench(k), want) < 1e-8);
         }
         let mut r = rng(seed ^ 0xabc);
         let delta = DVector::from_fn(m, |_, _| r.random_range(-1.0..1.0)) * 0.1;
