@@ -1,7 +1,7 @@
 //! `coload run`: MuJoCo steps the scene while the distributor supplies every joint torque.
 //!
 //! Each step (`mj_step1`, the controller, `mj_step2`):
-//! 1. read the state: `qpos`, `qvel`, the object's pose and twist ([`controller::object_state`]);
+//! 1. read the state: `qpos`, `qvel`, the object's pose and twist ([`super::controller::object_state`]);
 //! 2. the desired motion from the trajectory, and the commanded object acceleration from the
 //!    SE(3) feedback (`experiment::control`);
 //! 3. each arm's `qddot_k`, `J_k`, `C_k` and `w_obj` from the chosen model ([`Controller`]);

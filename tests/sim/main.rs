@@ -4,6 +4,7 @@
 //! `cargo test --test sim` runs them all; `cargo test --test sim run_mcap::` one module.
 #![cfg(feature = "sim")]
 
+mod common;
 mod oracle_terms;
 mod oracle_welds;
 mod run_experiments;

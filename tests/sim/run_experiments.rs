@@ -12,16 +12,7 @@ use coload::sim::record_run::McapObserver;
 use coload::sim::run::{Observer, RunOptions, run};
 use coload::sim::run_setup::plan;
 
-fn experiment(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("experiments").join(format!("{name}.yaml"))
-}
-
-fn out_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("coload_run_{}_{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{experiment, out_dir};
 
 /// Run `file` for `duration` s (None: as written), optionally with another method, recording
 /// to MCAP in a fresh folder.

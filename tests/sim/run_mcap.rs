@@ -4,48 +4,17 @@
 #![cfg(feature = "sim")]
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use mujoco_rs::prelude::*;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn coload() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_coload"))
-}
-
-fn out_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("coload_mcap_{}_{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn python() -> &'static Path {
-    static PY: OnceLock<PathBuf> = OnceLock::new();
-    PY.get_or_init(|| {
-        let out = Command::new("bash").arg(root().join("scripts/install_pytools.sh")).output().expect("install_pytools.sh");
-        assert!(out.status.success(), "install_pytools.sh: {}", String::from_utf8_lossy(&out.stderr));
-        root().join(".pytools/bin/python")
-    })
-}
-
-/// Python's reader on `file`: its JSON report (panics with the problems on failure).
-fn python_check(file: &Path) -> serde_json::Value {
-    let out = Command::new(python()).arg(root().join("scripts/check_mcap.py")).arg(file).output().unwrap();
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or(serde_json::Value::Null);
-    assert!(out.status.success(), "check_mcap.py failed on {}: {}\n{}", file.display(), report, String::from_utf8_lossy(&out.stderr));
-    report
-}
+use crate::common::{coload, experiment, out_dir, python_check, root};
 
 fn run_circle(dir: &Path, duration: f64) -> Output {
     coload()
-        .args(["run", root().join("experiments/tri_arm_circle.yaml").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap()])
+        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap()])
         .args(["--duration", &duration.to_string()])
         .output()
         .unwrap()
@@ -129,7 +98,7 @@ fn every_channel_reads_back_with_the_right_schema_and_rate() {
     }
     // Metadata: the experiment verbatim, the scene's hash, versions, seed; the final status.
     let meta = &r.metadata["coload"];
-    assert_eq!(meta["experiment"], std::fs::read_to_string(root().join("experiments/tri_arm_circle.yaml")).unwrap());
+    assert_eq!(meta["experiment"], std::fs::read_to_string(experiment("tri_arm_circle")).unwrap());
     assert_eq!(meta["scene_sha256"].len(), 64);
     assert_eq!(meta["seed"], "1");
     assert!(meta["mujoco_version"].starts_with("3.17"), "{}", meta["mujoco_version"]);
@@ -183,7 +152,7 @@ fn wait_for_size(file: &Path, bytes: u64, limit: Duration) {
 
 fn spawn_long_run(dir: &Path) -> std::process::Child {
     coload()
-        .args(["run", root().join("experiments/tri_arm_circle.yaml").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "600"])
+        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "600"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
