@@ -139,14 +139,30 @@ fn parse_method(s: &str) -> Result<Method, String> {
 }
 
 fn main() -> ExitCode {
+    #[cfg(feature = "sim")]
+    coload::sim::mujoco_log::log_to_console_only();
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("coload: error: {e:#}");
+            eprintln!("coload: error: {}", error_chain(&e));
             ExitCode::from(2)
         }
     }
+}
+
+/// The error and its causes, `: `-joined, leaving out a cause whose text the message already
+/// holds (many of our errors print their source themselves; `{:#}` would repeat it).
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {

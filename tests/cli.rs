@@ -199,3 +199,44 @@ fn paper_names_the_accepted_subset_by_arm_name() {
     assert!(notes.iter().any(|n| n.contains("accepted subset {a2}")), "{notes:?}");
     assert_eq!(v["active_set"][0], "a2:power");
 }
+
+/// MuJoCo's own warnings reach stderr and nowhere else: its default handler also appends them
+/// to `MUJOCO_LOG.TXT` in the working directory (`sim/mujoco_log.rs` turns that off).
+#[cfg(feature = "sim")]
+#[test]
+fn mujoco_warnings_go_to_stderr_not_to_a_log_file_in_the_working_directory() {
+    let dir = std::env::temp_dir().join(format!("coload_cli_mjlog_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let shipped: PathBuf = [env!("CARGO_MANIFEST_DIR"), "models", "tri_arm.xml"].iter().collect();
+    let xml = std::fs::read_to_string(shipped).unwrap().replacen("<key name=\"grasp\" qpos=\"-0.3004594946189008", "<key name=\"grasp\" qpos=\"nan", 1);
+    let scene = dir.join("nan_keyframe.xml");
+    std::fs::write(&scene, xml).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_coload")).current_dir(&dir).args(["validate", scene.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.contains("NaN"), "MuJoCo's warning about the NaN is on stderr: {err}");
+    assert!(err.contains("keyframe `grasp`") && err.contains("qpos[0]"), "{err}");
+    assert!(!dir.join("MUJOCO_LOG.TXT").exists(), "MuJoCo wrote MUJOCO_LOG.TXT into the working directory");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An error is printed once: the causes that a message already holds are not repeated.
+#[test]
+fn error_messages_do_not_repeat_their_cause() {
+    let out = coload(&["distribute", "/nonexistent/problem.json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+    let dir = std::env::temp_dir().join(format!("coload_cli_dup_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("dup.json");
+    let arm = r#"{"name": "x", "jacobian": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "bias": [0, 0, 0]}"#;
+    std::fs::write(&file, format!(r#"{{"object_wrench": [0, 9.81, 0], "arms": [{arm}, {arm}]}}"#)).unwrap();
+    let out = coload(&["distribute", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("dup.json") && err.contains("`x`"), "{err}");
+    assert_eq!(err.matches("must be unique").count(), 1, "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

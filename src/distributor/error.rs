@@ -31,6 +31,11 @@ pub enum InputError {
     #[error("{}`{field}` is {value}: every number must be finite", arm_prefix(arm))]
     NotFinite { arm: Option<String>, field: String, value: f64 },
 
+    /// A number is finite but so large (or, for weights, so small) that the solvers' products
+    /// would overflow: every input is in SI units, far inside [`MAX_MAGNITUDE`].
+    #[error("{}`{field}` is {value:e}: out of range, |value| must be within {limit:e}{}", arm_prefix(arm), if *inverse { " and 1 / that (weights)" } else { "" })]
+    OutOfRange { arm: Option<String>, field: String, value: f64, limit: f64, inverse: bool },
+
     /// A power cap is negative.
     #[error("arm `{arm}`: `power_cap` is {value}; a cap must be >= 0 (omit it for no cap)")]
     NegativeCap { arm: String, value: f64 },
@@ -91,4 +96,25 @@ pub(crate) fn check_finite(
 #[inline]
 pub(crate) fn all_finite(values: &[f64]) -> bool {
     values.iter().fold(true, |ok, v| ok & v.is_finite())
+}
+
+/// Largest magnitude accepted for a Jacobian entry, bias, object wrench or grasp point (and
+/// the bounds `[1 / MAX_MAGNITUDE, MAX_MAGNITUDE]` of a weight): 1e15 in SI units, far beyond
+/// any robot, yet small enough that the squares and fourth powers the solvers form stay finite.
+pub const MAX_MAGNITUDE: f64 = 1e15;
+
+/// Check that every value is at most [`MAX_MAGNITUDE`] in magnitude (`inverse`: also at least
+/// its inverse, for weights); names the entry as [`check_finite`] does. Values must be finite.
+pub(crate) fn check_range(arm: Option<&str>, field: &str, values: &[f64], inverse: bool) -> Result<(), InputError> {
+    let bad = |v: f64| v.abs() > MAX_MAGNITUDE || (inverse && v.abs() < 1.0 / MAX_MAGNITUDE);
+    match values.iter().position(|&v| bad(v)) {
+        None => Ok(()),
+        Some(i) => Err(InputError::OutOfRange {
+            arm: arm.map(str::to_owned),
+            field: if values.len() > 1 { format!("{field}[{i}]") } else { field.to_owned() },
+            value: values[i],
+            limit: MAX_MAGNITUDE,
+            inverse,
+        }),
+    }
 }

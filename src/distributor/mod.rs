@@ -40,7 +40,7 @@ use std::time::Instant;
 use nalgebra::{DefaultAllocator, DimName, U1, U2, U3, U4, U5, U6, allocator::Allocator};
 
 pub use ellipsoid::{Ellipsoid, EllipsoidError, EllipsoidReport, ellipsoids, ellipsoids_with_limit};
-pub use error::InputError;
+pub use error::{InputError, MAX_MAGNITUDE};
 pub use problem::{Arm, Problem};
 pub use reduced::Reduced;
 pub use solution::{Active, Distribution, Multipliers, ReducedSolution};

@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::error::{InputError, check_finite};
+use super::error::{InputError, MAX_MAGNITUDE, check_finite, check_range};
 
 /// One arm of the team, validated by [`Problem::new`].
 #[derive(Debug, Clone, PartialEq)]
@@ -110,6 +110,16 @@ impl Arm {
             return Err(InputError::Underactuated { arm: arm.into(), joints: n, m });
         }
         check_jacobian(arm, &self.jacobian)?;
+        if let Some(idx) = self.jacobian.iter().position(|v| v.abs() > MAX_MAGNITUDE) {
+            let (r, c) = (idx % m, idx / m);
+            return Err(InputError::OutOfRange {
+                arm: Some(arm.into()),
+                field: format!("jacobian[{r}][{c}]"),
+                value: self.jacobian[(r, c)],
+                limit: MAX_MAGNITUDE,
+                inverse: false,
+            });
+        }
         if self.bias.len() != n {
             return Err(InputError::Shape {
                 arm: arm.into(),
@@ -119,6 +129,7 @@ impl Arm {
             });
         }
         check_finite(Some(arm), "bias", self.bias.as_slice())?;
+        check_range(Some(arm), "bias", self.bias.as_slice(), false)?;
         if let Some(cap) = self.power_cap {
             check_finite(Some(arm), "power_cap", &[cap])?;
             if cap < 0.0 {
@@ -139,6 +150,9 @@ impl Arm {
             if let Some(index) = v.iter().position(|x| *x <= 0.0) {
                 return Err(InputError::NotPositive { arm: arm.into(), field, index, value: v[index] });
             }
+            if field == "weight" {
+                check_range(Some(arm), field, v.as_slice(), true)?;
+            }
         }
         if let Some(p) = &self.grasp_point {
             let want = grasp_point_len(m);
@@ -155,6 +169,7 @@ impl Arm {
                 });
             }
             check_finite(Some(arm), "grasp_point", p.as_slice())?;
+            check_range(Some(arm), "grasp_point", p.as_slice(), false)?;
         }
         Ok(())
     }
@@ -207,6 +222,7 @@ impl Problem {
             return Err(InputError::TaskDimension { got: m });
         }
         check_finite(None, "object_wrench", object_wrench.as_slice())?;
+        check_range(None, "object_wrench", object_wrench.as_slice(), false)?;
         if arms.is_empty() {
             return Err(InputError::NoArms);
         }

@@ -7,6 +7,7 @@
 pub mod bridge;
 pub mod controller;
 pub mod measure;
+pub mod mujoco_log;
 pub mod native;
 pub mod oracle;
 pub mod record_run;

@@ -23,7 +23,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use mujoco_rs::mujoco_c::{mjtDisableBit, mjtWarning};
+use mujoco_rs::mujoco_c::{mjMAXVAL, mjtDisableBit, mjtWarning};
 use mujoco_rs::prelude::*;
 use nalgebra::{DVector, Vector6};
 
@@ -158,7 +158,8 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     let (mut qpos0, mut qvel0, mut warm0) = (vec![0.0; nq], vec![0.0; nv], vec![0.0; nv]);
     let mut acc = Accumulators {
         arms: plan.arms.iter().map(|a| ArmAccumulator::new(&a.name, a.power_cap, a.torque_limit.is_some())).collect(),
-        solve_ns: Vec::with_capacity(plan.steps),
+        // Grows with the run past 2^20 steps (8 bytes a step).
+        solve_ns: Vec::with_capacity(plan.steps.min(1 << 20)),
         ..Accumulators::default()
     };
     let mut ticks: Vec<ArmTick> = vec![ArmTick::default(); lay.arms.len()];
@@ -176,9 +177,9 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     }
     let settle_steps = (spec.control.settle / plan.dt).round() as usize;
     if stop.is_none()
-        && let Err(reason) = settle(plan, &mut data, &mut ctl, &mut oracle, &mut distributor, &mut scratch, settle_steps)
+        && let Err(why) = settle(plan, &mut data, &mut ctl, &mut oracle, &mut distributor, &mut scratch, settle_steps)
     {
-        stop = Some(Stop { status: RunStatus::Failed, reason });
+        stop = Some(why);
         stopped_at = Some(0.0);
     }
     let progress_every = (plan.steps / 100).max(1);
@@ -266,7 +267,14 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
             break;
         }
         // Torques to the actuators.
-        let clamped = write_ctrl(plan, &mut data, &d.torques);
+        let clamped = match write_ctrl(plan, &mut data, &d.torques) {
+            Ok(c) => c,
+            Err(why) => {
+                stop = Some(Stop { status: RunStatus::Diverged, reason: format!("at t = {t:.4} s, {why}") });
+                stopped_at = Some(t);
+                break;
+            }
+        };
         clamped_steps += usize::from(clamped);
         let total: f64 = d.powers.iter().sum();
         acc.push_total(total, dt);
@@ -388,7 +396,23 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
 
 /// `ctrl = tau / (gear gain)` for every arm joint, clamped to a limited range; true when a
 /// value was clamped.
-fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVector<f64>]) -> bool {
+///
+/// # Errors
+/// A control that is not finite or beyond MuJoCo's `mjMAXVAL` (1e10), which MuJoCo would
+/// silently replace by zero (`mjWARN_BADCTRL`): nothing is written then, and the run stops.
+fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVector<f64>]) -> Result<bool, String> {
+    for (p, tau) in plan.arms.iter().zip(torques) {
+        for (j, (drv, &x)) in p.drives.iter().zip(tau.iter()).enumerate() {
+            let u = x / drv.scale;
+            if !(u.abs() <= mjMAXVAL) {
+                return Err(format!(
+                    "arm `{}` joint {j}: torque {x:.3e} is not finite or beyond what MuJoCo accepts ({mjMAXVAL:e}); \
+                     the control diverged (lower the feedback gains, or check the trajectory and the object)",
+                    p.name
+                ));
+            }
+        }
+    }
     let mut clamped = false;
     let ctrl = data.ctrl_mut();
     for (p, tau) in plan.arms.iter().zip(torques) {
@@ -402,7 +426,7 @@ fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVecto
             ctrl[drv.ctrl] = u;
         }
     }
-    clamped
+    Ok(clamped)
 }
 
 /// Let the welds take up the load before the run: `steps` steps holding the start pose at
@@ -419,24 +443,32 @@ fn settle(
     distributor: &mut Distributor,
     scratch: &mut [f64],
     steps: usize,
-) -> Result<(), String> {
+) -> Result<(), Stop> {
     let spec = &plan.experiment.spec;
     let lay = plan.scene.layout();
     let rest = RigidMotion::at_rest(plan.start);
+    let bad_qacc = mjtWarning::mjWARN_BADQACC as usize;
+    let failed = |reason: String| Stop { status: RunStatus::Failed, reason };
+    let diverged = |reason: String| Stop { status: RunStatus::Diverged, reason };
     for _ in 0..steps {
         data.step1();
         let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
         let (accel, _) = commanded_acceleration(&rest, &pose, &twist, &spec.control.feedback);
         ctl.compute(lay, &plan.arms, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
-            .map_err(|e| format!("controller while settling: {e}"))?;
-        let d = distributor.solve(ctl.problem(), spec.distributor.method).map_err(|e| format!("distributor while settling: {e}"))?;
+            .map_err(|e| failed(format!("controller while settling: {e}")))?;
+        let d = distributor
+            .solve(ctl.problem(), spec.distributor.method)
+            .map_err(|e| failed(format!("distributor while settling: {e}")))?;
         if d.status == Status::Singular {
-            return Err("distributor singular while settling".into());
+            return Err(failed("distributor singular while settling".into()));
         }
-        write_ctrl(plan, data, &d.torques);
+        write_ctrl(plan, data, &d.torques).map_err(|why| diverged(format!("while settling, {why}")))?;
         data.step2();
         if !data.qpos().iter().chain(data.qvel()).all(|v| v.is_finite()) {
-            return Err("non-finite state while settling".into());
+            return Err(diverged("non-finite state while settling".into()));
+        }
+        if data.warning()[bad_qacc].number > 0 {
+            return Err(diverged("MuJoCo reported a bad acceleration (mjWARN_BADQACC) while settling".into()));
         }
     }
     data.set_time(0.0);

@@ -37,6 +37,17 @@ pub enum SetupError {
     Allocation { file: String, reason: String },
 }
 
+/// `x` for a message: plain in [1e-4, 1e6), else in scientific notation.
+fn num(x: f64) -> String {
+    if (1e-4..1e6).contains(&x.abs()) { format!("{x}") } else { format!("{x:.3e}") }
+}
+
+/// Most steps one run may take (`duration / timestep`): 1e8, 28 hours of simulated time at 1 ms.
+pub const MAX_STEPS: usize = 100_000_000;
+
+/// Most steps the settle phase may take (`control.settle / timestep`).
+pub const MAX_SETTLE_STEPS: usize = 1_000_000;
+
 /// How the controller's torque of one joint reaches MuJoCo.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Drive {
@@ -140,9 +151,21 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(exp.invalid("timestep", format!("the scene's timestep {dt} s is unusable; set `timestep`")).into());
     }
-    let steps = (spec.duration / dt).round() as usize;
+    let steps_f = (spec.duration / dt).round();
+    if !(steps_f <= MAX_STEPS as f64) {
+        return Err(exp
+            .invalid("duration", format!("{} s in steps of {} s is {steps_f:.3e} steps, more than the {MAX_STEPS:.0e} a run may take; shorten `duration` or lengthen `timestep`", num(spec.duration), num(dt)))
+            .into());
+    }
+    let steps = steps_f as usize;
     if steps == 0 {
         return Err(exp.invalid("duration", format!("{} s is shorter than one step of {dt} s", spec.duration)).into());
+    }
+    let settle_steps = (spec.control.settle / dt).round();
+    if !(settle_steps <= MAX_SETTLE_STEPS as f64) {
+        return Err(exp
+            .invalid("control.settle", format!("{} s in steps of {} s is {settle_steps:.3e} steps, more than {MAX_SETTLE_STEPS:.0e}; the default 0.05 s is enough for stiff welds", num(spec.control.settle), num(dt)))
+            .into());
     }
     if let Some(body) = &spec.object.body
         && body != "object"

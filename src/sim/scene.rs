@@ -59,7 +59,7 @@ pub enum SceneError {
     Invalid { file: String, element: &'static str, name: String, reason: String },
     #[error("{file}: arm `{arm}` has {joints} joints, fewer than the task dimension {task_dim}")]
     Underactuated { file: String, arm: String, joints: usize, task_dim: usize },
-    #[error("{file}: arm `{arm}` is singular at keyframe `grasp`: Jacobian condition number {condition:.3e} exceeds {limit:.1e}")]
+    #[error("{file}: arm `{arm}` is singular at keyframe `grasp`: Jacobian condition number {condition:.3e} exceeds {limit:.6e} (the limit is `distributor.settings.max_condition`, default 1e6)")]
     SingularKeyframe { file: String, arm: String, condition: f64, limit: f64 },
     #[error("scene generation: {reason}")]
     BadRequest { reason: String },
@@ -264,6 +264,14 @@ impl Scene {
         let mut data = self.model.try_make_data().map_err(|e| SceneError::Generated { file: self.file.clone(), reason: e.to_string() })?;
         data.reset_keyframe(self.layout.grasp_key)
             .map_err(|e| SceneError::Generated { file: self.file.clone(), reason: e.to_string() })?;
+        if let Some(i) = data.qpos().iter().position(|v| !v.is_finite()) {
+            return Err(SceneError::Invalid {
+                file: self.file.clone(),
+                element: "keyframe",
+                name: "grasp".into(),
+                reason: format!("qpos[{i}] is {}: every value must be finite", data.qpos()[i]),
+            });
+        }
         data.kinematics();
         data.com_pos();
         Ok(data)
@@ -309,7 +317,14 @@ pub fn condition_number(j: &DMatrix<f64>) -> f64 {
     if j.ncols() < j.nrows() || j.nrows() == 0 {
         return f64::INFINITY;
     }
-    let s = j.clone().svd(false, false).singular_values;
+    // Non-finite entries would keep nalgebra's SVD iterating for ever; the SVD is bounded too.
+    if !j.iter().all(|v| v.is_finite()) {
+        return f64::INFINITY;
+    }
+    let Some(svd) = j.clone().try_svd(false, false, f64::EPSILON, 10_000) else {
+        return f64::INFINITY;
+    };
+    let s = svd.singular_values;
     let (max, min) = s.iter().fold((0.0_f64, f64::INFINITY), |(a, b), &x| (a.max(x), b.min(x)));
     if min > 0.0 { max / min } else { f64::INFINITY }
 }

@@ -106,3 +106,41 @@ fn file_errors_carry_line_and_column() {
     let e = spec.to_problem().unwrap_err();
     assert!(matches!(e, InputError::Shape { ref arm, field: "jacobian", .. } if arm == "a0"), "{e:?}");
 }
+
+/// Finite numbers so large that the solvers' products would overflow (once: `optimal` with
+/// powers of `null`, or `singular` with a condition number of NaN) are refused, naming the
+/// entry; the bound itself is accepted.
+#[test]
+fn out_of_range_numbers_name_the_entry() {
+    use coload::distributor::MAX_MAGNITUDE;
+    let big = 1e300;
+    let range = |e: InputError| match e {
+        InputError::OutOfRange { arm, field, value, .. } => (arm, field, value),
+        e => panic!("{e:?}"),
+    };
+    let mut w = DVector::from_element(3, 1.0);
+    w[1] = big;
+    let e = Problem::new(w, vec![arm("a", 3, 3)]).unwrap_err();
+    assert!(e.to_string().contains("`object_wrench[1]` is 1e300"), "{e}");
+    assert_eq!(range(e), (None, "object_wrench[1]".into(), big));
+    let mut a = arm("a", 3, 3);
+    a.jacobian[(2, 1)] = -1e150;
+    assert_eq!(range(err(3, vec![a])), (Some("a".into()), "jacobian[2][1]".into(), -1e150));
+    let mut a = arm("a", 3, 3);
+    a.bias[0] = 1e160;
+    assert_eq!(range(err(3, vec![a])), (Some("a".into()), "bias[0]".into(), 1e160));
+    for wv in [1e-300, 1e300] {
+        let a = arm("a", 3, 3).with_weight(DVector::from_vec(vec![1.0, wv, 1.0]));
+        assert_eq!(range(err(3, vec![a])), (Some("a".into()), "weight[1]".into(), wv));
+    }
+    let a = arm("a", 6, 6).with_grasp_point(DVector::from_vec(vec![0.0, big, 0.0]));
+    assert_eq!(range(err(6, vec![a])), (Some("a".into()), "grasp_point[1]".into(), big));
+    // At the bound: accepted, and every method's answer is finite.
+    let mut a = arm("a", 3, 3);
+    a.bias[0] = MAX_MAGNITUDE;
+    let p = Problem::new(DVector::from_element(3, MAX_MAGNITUDE), vec![a, arm("b", 3, 3).with_weight(DVector::from_element(3, 1.0 / MAX_MAGNITUDE))]).unwrap();
+    for m in [Method::Unconstrained, Method::Dual, Method::Equal] {
+        let d = distribute(&p, m, &Settings::default()).unwrap();
+        assert!(d.powers.iter().all(|x| x.is_finite()) && d.total_power.is_finite(), "{m}: {:?}", d.powers);
+    }
+}

@@ -12,7 +12,7 @@ use coload::sim::record_run::McapObserver;
 use coload::sim::run::{Observer, RunOptions, run};
 use coload::sim::run_setup::plan;
 
-use crate::common::{experiment, out_dir};
+use crate::common::{coload, experiment, out_dir, root};
 
 /// Run `file` for `duration` s (None: as written), optionally with another method, recording
 /// to MCAP in a fresh folder.
@@ -148,6 +148,56 @@ fn a_run_that_blows_up_stops_as_diverged() {
     assert!(ins.has_summary);
     let last = ins.time_range.unwrap().last_ns as f64 * 1e-9;
     assert!(last <= t + 1e-9 && last > t - 0.02, "last message {last} vs stop {t}");
+}
+
+#[test]
+fn step_counts_past_the_limits_are_errors_before_anything_runs() {
+    // Once `duration: 1e9` aborted the process reserving memory for 1e12 steps, and a huge
+    // `control.settle` ran for ever.
+    let base = std::fs::read_to_string(experiment("tri_arm_circle")).unwrap();
+    let file = experiment("tri_arm_circle");
+    for (edit, field) in [
+        (base.replace("duration: 10.0", "duration: 1.0e9"), "`duration`"),
+        (base.replace("timestep: 0.001", "timestep: 1.0e-300"), "`duration`"),
+        (base.replace("  model: native", "  model: native\n  settle: 1.0e9"), "`control.settle`"),
+    ] {
+        assert_ne!(edit, base);
+        let exp = Experiment::parse(&file, edit).unwrap();
+        let err = plan(exp, Some(&out_dir("limits"))).err().expect("must be refused").to_string();
+        assert!(err.contains(field) && err.contains("steps, more than"), "{err}");
+        assert!(err.len() < 400, "a readable message: {err}");
+    }
+    // The limit itself is allowed: 1e8 steps is planned (not run).
+    let exp = Experiment::parse(&file, base.replace("duration: 10.0", "duration: 1.0e5")).unwrap();
+    assert_eq!(plan(exp, Some(&out_dir("limits_ok"))).unwrap().steps, coload::sim::run_setup::MAX_STEPS);
+}
+
+#[test]
+fn torques_beyond_what_mujoco_accepts_stop_the_run_and_leave_no_log_file() {
+    // Gains of 1e14 1/s^2 turn round-off pose errors into torques of ~1e16 N m. MuJoCo would
+    // replace such a control by zero (mjWARN_BADCTRL) and append a warning to MUJOCO_LOG.TXT in
+    // the working directory; the run must stop as diverged first, naming the arm and torque.
+    let dir = out_dir("huge_gains");
+    let text = std::fs::read_to_string(experiment("tri_arm_circle")).unwrap().replace("kp: 400.0, kd: 40.0", "kp: 1.0e14, kd: 40.0");
+    assert_eq!(text.matches("kp: 1.0e14").count(), 2);
+    let scene = root().join("models/tri_arm.xml");
+    let text = text.replace("scene: ../models/tri_arm.xml", &format!("scene: {}", scene.display()));
+    let file = dir.join("huge_gains.yaml");
+    std::fs::write(&file, text).unwrap();
+    let out = coload()
+        .current_dir(&dir)
+        .args(["run", file.to_str().unwrap(), "--duration", "0.2", "--format", "json", "--out"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(5), "exit code of a diverged run; stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).expect("the summary on stdout is JSON");
+    assert_eq!(summary["status"], "diverged");
+    let reason = summary["reason"].as_str().unwrap();
+    assert!(reason.contains("arm `a") && reason.contains("torque") && reason.contains("1e10"), "{reason}");
+    assert!(!dir.join("MUJOCO_LOG.TXT").exists(), "MuJoCo wrote a log file into the working directory");
+    let ins = coload::record::inspect(dir.join("out/run.mcap")).unwrap();
+    assert!(ins.has_summary, "the recording is finished");
 }
 
 #[test]

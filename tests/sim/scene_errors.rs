@@ -129,3 +129,15 @@ fn a_singular_keyframe_names_the_arm() {
     assert!(matches!(e, SceneError::SingularKeyframe { .. }));
     assert_mentions(&e, &["tri_arm.xml", "a0"]);
 }
+
+#[test]
+fn non_finite_keyframe_is_an_error_not_a_hang() {
+    // A NaN in the grasp keyframe once sent the keyframe's condition check (an SVD of NaNs)
+    // into an endless loop.
+    for bad in ["nan", "inf"] {
+        let xml = shipped("tri_arm.xml").replacen("<key name=\"grasp\" qpos=\"-0.3004594946189008", &format!("<key name=\"grasp\" qpos=\"{bad}"), 1);
+        assert!(xml.contains(&format!("qpos=\"{bad} ")), "the keyframe was not edited");
+        let (file, e) = load_text(&format!("keyframe_{bad}.xml"), &xml);
+        assert_mentions(&e, &[&file, "keyframe `grasp`", "qpos[0]", "finite"]);
+    }
+}
