@@ -404,7 +404,7 @@ fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVecto
     for (p, tau) in plan.arms.iter().zip(torques) {
         for (j, (drv, &x)) in p.drives.iter().zip(tau.iter()).enumerate() {
             let u = x / drv.scale;
-            if !(u.abs() <= mjMAXVAL) {
+            if u.is_nan() || u.abs() > mjMAXVAL {
                 return Err(format!(
                     "arm `{}` joint {j}: torque {x:.3e} is not finite or beyond what MuJoCo accepts ({mjMAXVAL:e}); \
                      the control diverged (lower the feedback gains, or check the trajectory and the object)",

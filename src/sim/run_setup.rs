@@ -152,7 +152,7 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
         return Err(exp.invalid("timestep", format!("the scene's timestep {dt} s is unusable; set `timestep`")).into());
     }
     let steps_f = (spec.duration / dt).round();
-    if !(steps_f <= MAX_STEPS as f64) {
+    if steps_f.is_nan() || steps_f > MAX_STEPS as f64 {
         return Err(exp
             .invalid("duration", format!("{} s in steps of {} s is {steps_f:.3e} steps, more than the {MAX_STEPS:.0e} a run may take; shorten `duration` or lengthen `timestep`", num(spec.duration), num(dt)))
             .into());
@@ -162,7 +162,7 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
         return Err(exp.invalid("duration", format!("{} s is shorter than one step of {dt} s", spec.duration)).into());
     }
     let settle_steps = (spec.control.settle / dt).round();
-    if !(settle_steps <= MAX_SETTLE_STEPS as f64) {
+    if settle_steps.is_nan() || settle_steps > MAX_SETTLE_STEPS as f64 {
         return Err(exp
             .invalid("control.settle", format!("{} s in steps of {} s is {settle_steps:.3e} steps, more than {MAX_SETTLE_STEPS:.0e}; the default 0.05 s is enough for stiff welds", num(spec.control.settle), num(dt)))
             .into());
