@@ -163,7 +163,7 @@ fn step_counts_past_the_limits_are_errors_before_anything_runs() {
     ] {
         assert_ne!(edit, base);
         let exp = Experiment::parse(&file, edit).unwrap();
-        let err = plan(exp, Some(&out_dir("limits"))).err().expect("must be refused").to_string();
+        let err = plan(exp, Some(&out_dir("limits"))).expect_err("must be refused").to_string();
         assert!(err.contains(field) && err.contains("steps, more than"), "{err}");
         assert!(err.len() < 400, "a readable message: {err}");
     }
