@@ -188,6 +188,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Ellipsoid { file, format } => {
             let (problem, settings) = spec::load(&file)?;
+            settings.check().map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
             let report = match ellipsoid::ellipsoids_with_limit(&problem, settings.max_condition) {
                 Ok(r) => r,
                 Err(e @ (EllipsoidError::SingularArm { .. } | EllipsoidError::SingularTeam { .. })) => {

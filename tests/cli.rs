@@ -240,3 +240,20 @@ fn error_messages_do_not_repeat_their_cause() {
     assert_eq!(err.matches("must be unique").count(), 1, "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `ellipsoid` checks a problem file's settings as `distribute` does.
+#[test]
+fn ellipsoid_refuses_bad_settings() {
+    let dir = std::env::temp_dir().join(format!("coload_cli_ell_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("bad_settings.json");
+    let arm = r#"{"jacobian": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "bias": [0, 0, 0]}"#;
+    std::fs::write(&file, format!(r#"{{"object_wrench": [0, 9.81, 0], "arms": [{arm}, {arm}], "settings": {{"tolerance": 0.5}}}}"#)).unwrap();
+    for cmd in ["distribute", "ellipsoid"] {
+        let out = coload(&[cmd, file.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{cmd}: {}", stderr(&out));
+        let err = stderr(&out);
+        assert!(err.contains("bad_settings.json") && err.contains("`tolerance`"), "{cmd}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -211,6 +211,16 @@ fn solve_with(
     Ok(())
 }
 
+impl Settings {
+    /// Check every setting's range (as every solve does first).
+    ///
+    /// # Errors
+    /// [`InputError::Setting`] naming the setting.
+    pub fn check(&self) -> Result<(), InputError> {
+        check_settings(self)
+    }
+}
+
 fn check_settings(s: &Settings) -> Result<(), InputError> {
     let bad = |field, value, reason| Err(InputError::Setting { field, value, reason });
     if !(s.max_condition > 1.0 && s.max_condition.is_finite()) {

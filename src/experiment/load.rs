@@ -127,6 +127,9 @@ impl Experiment {
         }
         positive("record.rate_hz", s.record.rate_hz, "Hz")?;
         positive("record.visual_rate_hz", s.record.visual_rate_hz, "Hz")?;
+        if s.record.out.as_deref().is_some_and(|o| o.trim().is_empty()) {
+            return Err(self.invalid("record.out", "is empty; give a folder, or omit it for `runs/<name>`"));
+        }
         non_negative("control.settle", s.control.settle, "s")?;
         non_negative("control.null_space_damping", s.control.null_space_damping, "1/s")?;
         positive("control.divergence.position_error_m", s.control.divergence.position_error_m, "m")?;

@@ -183,6 +183,19 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
         }
     }
     let all = spec.arms.get("all").cloned().unwrap_or_default();
+    let settings = &spec.distributor.settings;
+    if spec.distributor.method == crate::distributor::Method::Paper && lay.arms.len() > settings.paper_max_arms {
+        return Err(exp
+            .invalid(
+                "distributor.method",
+                format!(
+                    "`paper` visits up to 2^N subsets and refuses the scene's N = {} arms (distributor.settings.paper_max_arms = {}); use `dual` or `socp`, which give the same optimum",
+                    lay.arms.len(),
+                    settings.paper_max_arms
+                ),
+            )
+            .into());
+    }
     let mut arms = Vec::with_capacity(lay.arms.len());
     for a in &lay.arms {
         let n = a.n_joints();

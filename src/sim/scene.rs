@@ -227,6 +227,27 @@ impl Scene {
                 return Err(SceneError::SingularKeyframe { file: scene.file.clone(), arm, condition: c, limit: max_condition });
             }
         }
+        // Every weld must hold at the keyframe: the run starts there, and a weld that is off
+        // snaps shut in the first steps (a transient the measurements would blame on the
+        // distributor).
+        let data = scene.grasp_data()?;
+        for (arm, (pos, rot)) in scene.layout.arms.iter().zip(scene.weld_residuals(&data)) {
+            if !(pos <= WELD_TOLERANCE_M && rot <= WELD_TOLERANCE_ROT) {
+                return Err(SceneError::Invalid {
+                    file: scene.file.clone(),
+                    element: "keyframe",
+                    name: "grasp".into(),
+                    reason: format!(
+                        "the weld of arm `{}` is off by {pos:.3e} m and {:.3e} rad (tolerance {WELD_TOLERANCE_M:e} m, \
+                         {:.0e} rad); the keyframe must satisfy every weld (`coload scene` writes such keyframes, see models/README.md)",
+                        arm.name,
+                        2.0 * rot.min(1.0).asin(),
+                        2.0 * WELD_TOLERANCE_ROT.asin(),
+                    ),
+                });
+            }
+        }
+        drop(data);
         Ok(scene)
     }
 
@@ -311,6 +332,13 @@ impl Scene {
         }).collect()
     }
 }
+
+/// Largest weld position residual accepted at keyframe `grasp` (m).
+pub const WELD_TOLERANCE_M: f64 = 1e-5;
+
+/// Largest weld orientation residual accepted at keyframe `grasp`: `|Im(q)|`, the sine of half
+/// the angle (5e-6 is an angle of 1e-5 rad).
+pub const WELD_TOLERANCE_ROT: f64 = 5e-6;
 
 /// Condition number of a matrix (infinite when it has fewer columns than rows or is rank-deficient).
 pub fn condition_number(j: &DMatrix<f64>) -> f64 {

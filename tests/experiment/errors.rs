@@ -205,3 +205,17 @@ fn unknown_trajectory_key_points_at_the_key() {
     let msg = rejected("trajkey", "unknown_trajectory_key.yaml", 9, 3);
     assert_has(&msg, &["trajectory", "unknown field `speed`", "`radius`", "`period`"]);
 }
+
+#[test]
+fn empty_output_folder_is_refused() {
+    // The key `out:` is line 6, column 3.
+    let msg = rejected("empty_out", "empty_out.yaml", 6, 3);
+    assert_has(&msg, &["`record.out`", "empty", "runs/<name>"]);
+}
+
+#[test]
+fn paper_beyond_its_arm_limit_is_refused_before_the_run() {
+    // `method: paper` is line 6, column 3.
+    let msg = rejected("paper_limit", "paper_too_many_arms.yaml", 6, 3);
+    assert_has(&msg, &["`distributor.method`", "N = 3", "paper_max_arms = 2", "`dual`"]);
+}

@@ -141,3 +141,12 @@ fn non_finite_keyframe_is_an_error_not_a_hang() {
         assert_mentions(&e, &[&file, "keyframe `grasp`", "qpos[0]", "finite"]);
     }
 }
+
+#[test]
+fn a_keyframe_that_breaks_a_weld_is_an_error_naming_the_arm() {
+    // The box 10 cm above where the arms hold it: every weld is off by 0.1 m.
+    let xml = shipped("tri_arm.xml").replacen(" 0 0 0.5 1 0 0 0\"/>", " 0 0 0.6 1 0 0 0\"/>", 1);
+    assert!(xml.contains(" 0 0 0.6 1 0 0 0\"/>"), "the keyframe was not edited");
+    let (file, e) = load_text("weld_off.xml", &xml);
+    assert_mentions(&e, &[&file, "keyframe `grasp`", "arm `a0`", "1.000e-1 m", "satisfy every weld"]);
+}
