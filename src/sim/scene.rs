@@ -15,9 +15,11 @@ use std::path::{Path, PathBuf};
 use mujoco_rs::mujoco_c::{mjtEq, mjtJoint, mjtTrn};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
-use nalgebra::DMatrix;
 
 use super::bridge::{self, TaskSpace};
+
+mod keyframe;
+pub use keyframe::{WELD_TOLERANCE_M, WELD_TOLERANCE_ROT, condition_number};
 
 /// Default limit on the condition number of an arm's task Jacobian at the `grasp` keyframe
 /// (columns mix m/rad and rad/rad, so the number depends on the unit of length: SI here).
@@ -221,33 +223,7 @@ impl Scene {
     pub fn from_model(model: MjModel, file: String, max_condition: f64) -> Result<Scene, SceneError> {
         let layout = resolve(&model, &file)?;
         let scene = Scene { file, model, layout };
-        for (k, c) in scene.keyframe_conditions()?.into_iter().enumerate() {
-            if c.is_nan() || c > max_condition {
-                let arm = scene.layout.arms[k].name.clone();
-                return Err(SceneError::SingularKeyframe { file: scene.file.clone(), arm, condition: c, limit: max_condition });
-            }
-        }
-        // Every weld must hold at the keyframe: the run starts there, and a weld that is off
-        // snaps shut in the first steps (a transient the measurements would blame on the
-        // distributor).
-        let data = scene.grasp_data()?;
-        for (arm, (pos, rot)) in scene.layout.arms.iter().zip(scene.weld_residuals(&data)) {
-            if !(pos <= WELD_TOLERANCE_M && rot <= WELD_TOLERANCE_ROT) {
-                return Err(SceneError::Invalid {
-                    file: scene.file.clone(),
-                    element: "keyframe",
-                    name: "grasp".into(),
-                    reason: format!(
-                        "the weld of arm `{}` is off by {pos:.3e} m and {:.3e} rad (tolerance {WELD_TOLERANCE_M:e} m, \
-                         {:.0e} rad); the keyframe must satisfy every weld (`coload scene` writes such keyframes, see models/README.md)",
-                        arm.name,
-                        2.0 * rot.min(1.0).asin(),
-                        2.0 * WELD_TOLERANCE_ROT.asin(),
-                    ),
-                });
-            }
-        }
-        drop(data);
+        keyframe::check(&scene, max_condition)?;
         Ok(scene)
     }
 
@@ -331,30 +307,6 @@ impl Scene {
             bridge::weld_residual(&xpos[arm.ee_body], &xquat[arm.ee_body], &xpos[ob], &xquat[ob], eq)
         }).collect()
     }
-}
-
-/// Largest weld position residual accepted at keyframe `grasp` (m).
-pub const WELD_TOLERANCE_M: f64 = 1e-5;
-
-/// Largest weld orientation residual accepted at keyframe `grasp`: `|Im(q)|`, the sine of half
-/// the angle (5e-6 is an angle of 1e-5 rad).
-pub const WELD_TOLERANCE_ROT: f64 = 5e-6;
-
-/// Condition number of a matrix (infinite when it has fewer columns than rows or is rank-deficient).
-pub fn condition_number(j: &DMatrix<f64>) -> f64 {
-    if j.ncols() < j.nrows() || j.nrows() == 0 {
-        return f64::INFINITY;
-    }
-    // Non-finite entries would keep nalgebra's SVD iterating for ever; the SVD is bounded too.
-    if !j.iter().all(|v| v.is_finite()) {
-        return f64::INFINITY;
-    }
-    let Some(svd) = j.clone().try_svd(false, false, f64::EPSILON, 10_000) else {
-        return f64::INFINITY;
-    };
-    let s = svd.singular_values;
-    let (max, min) = s.iter().fold((0.0_f64, f64::INFINITY), |(a, b), &x| (a.max(x), b.min(x)));
-    if min > 0.0 { max / min } else { f64::INFINITY }
 }
 
 /// Resolve the naming convention of `model` (see the module documentation).
