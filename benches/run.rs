@@ -31,6 +31,10 @@ use coload::sim::run_setup::{RunPlan, plan};
 use criterion::{Criterion, criterion_group, criterion_main};
 use mujoco_rs::prelude::*;
 
+// The allocator of the `coload` binary (src/main.rs), so that these runs are the CLI's.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }

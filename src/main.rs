@@ -138,6 +138,12 @@ fn parse_method(s: &str) -> Result<Method, String> {
     s.parse()
 }
 
+/// mimalloc instead of glibc's malloc: with recording on, the loop hands owned messages to the
+/// writer thread, which frees them; glibc's cross-thread frees and consolidation took ~5 % of
+/// the loop's time (perf), about half of what recording cost the loop.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     #[cfg(feature = "sim")]
     coload::sim::mujoco_log::log_to_console_only();
