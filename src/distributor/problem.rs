@@ -111,11 +111,10 @@ impl Arm {
         }
         check_jacobian(arm, &self.jacobian)?;
         if let Some(idx) = self.jacobian.iter().position(|v| v.abs() > MAX_MAGNITUDE) {
-            let (r, c) = (idx % m, idx / m);
             return Err(InputError::OutOfRange {
                 arm: Some(arm.into()),
-                field: format!("jacobian[{r}][{c}]"),
-                value: self.jacobian[(r, c)],
+                field: jacobian_field(&self.jacobian, idx),
+                value: self.jacobian.as_slice()[idx],
                 limit: MAX_MAGNITUDE,
                 inverse: false,
             });
@@ -178,18 +177,20 @@ impl Arm {
 /// The first non-finite entry of `J_k`, named `jacobian[r][c]` (column-major scan, no
 /// allocation unless there is an error).
 fn check_jacobian(arm: &str, j: &DMatrix<f64>) -> Result<(), InputError> {
-    let m = j.nrows();
     if super::error::all_finite(j.as_slice()) {
         return Ok(());
     }
     match j.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(idx) => {
-            let (r, c) = (idx % m, idx / m);
-            let field = if j.ncols() > 1 { format!("jacobian[{r}][{c}]") } else { format!("jacobian[{r}]") };
-            Err(InputError::NotFinite { arm: Some(arm.to_owned()), field, value: j[(r, c)] })
-        }
+        Some(idx) => Err(InputError::NotFinite { arm: Some(arm.to_owned()), field: jacobian_field(j, idx), value: j.as_slice()[idx] }),
     }
+}
+
+/// The field name of entry `idx` (column-major) of a Jacobian: `jacobian[r][c]`, or
+/// `jacobian[r]` for a single column.
+fn jacobian_field(j: &DMatrix<f64>, idx: usize) -> String {
+    let (r, c) = (idx % j.nrows(), idx / j.nrows());
+    if j.ncols() > 1 { format!("jacobian[{r}][{c}]") } else { format!("jacobian[{r}]") }
 }
 
 /// Length of a grasp point for task dimension `m`: 3 (spatial), 2 (planar), 0 (undefined).

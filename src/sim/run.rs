@@ -168,7 +168,6 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     let mut stop: Option<Stop> = None;
     let mut steps_done = 0;
     let mut clamped_steps = 0usize;
-    let bad_qacc = mjtWarning::mjWARN_BADQACC as usize;
     let mut stopped_at = None;
     if let Some(obs) = observer.as_deref_mut()
         && let Err(e) = obs.start(plan, &data)
@@ -283,13 +282,8 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         }
         data.step2();
         steps_done = step + 1;
-        // Divergence.
-        let finite = data.qpos().iter().chain(data.qvel()).all(|v| v.is_finite());
-        if !finite || data.warning()[bad_qacc].number > 0 {
-            stop = Some(Stop {
-                status: RunStatus::Diverged,
-                reason: if finite { "MuJoCo reported a bad acceleration (mjWARN_BADQACC)".into() } else { "non-finite state".into() },
-            });
+        if let Some(why) = mujoco_divergence(&data) {
+            stop = Some(Stop { status: RunStatus::Diverged, reason: why.into() });
             stopped_at = Some(t);
             break;
         }
@@ -429,6 +423,18 @@ fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVecto
     Ok(clamped)
 }
 
+/// Why the state after `mj_step2` has diverged, if it has: a non-finite `qpos`/`qvel`, or
+/// MuJoCo's bad-acceleration warning (auto-reset is off, so the state is kept as it is).
+fn mujoco_divergence(data: &MjData<Box<MjModel>>) -> Option<&'static str> {
+    if !data.qpos().iter().chain(data.qvel()).all(|v| v.is_finite()) {
+        Some("non-finite state")
+    } else if data.warning()[mjtWarning::mjWARN_BADQACC as usize].number > 0 {
+        Some("MuJoCo reported a bad acceleration (mjWARN_BADQACC)")
+    } else {
+        None
+    }
+}
+
 /// Let the welds take up the load before the run: `steps` steps holding the start pose at
 /// rest (same controller and distributor), then the clock is reset to zero. The soft welds
 /// of MuJoCo transmit a static load only once they have deflected slightly (by about
@@ -447,7 +453,6 @@ fn settle(
     let spec = &plan.experiment.spec;
     let lay = plan.scene.layout();
     let rest = RigidMotion::at_rest(plan.start);
-    let bad_qacc = mjtWarning::mjWARN_BADQACC as usize;
     let failed = |reason: String| Stop { status: RunStatus::Failed, reason };
     let diverged = |reason: String| Stop { status: RunStatus::Diverged, reason };
     for _ in 0..steps {
@@ -464,11 +469,8 @@ fn settle(
         }
         write_ctrl(plan, data, &d.torques).map_err(|why| diverged(format!("while settling, {why}")))?;
         data.step2();
-        if !data.qpos().iter().chain(data.qvel()).all(|v| v.is_finite()) {
-            return Err(diverged("non-finite state while settling".into()));
-        }
-        if data.warning()[bad_qacc].number > 0 {
-            return Err(diverged("MuJoCo reported a bad acceleration (mjWARN_BADQACC) while settling".into()));
+        if let Some(why) = mujoco_divergence(data) {
+            return Err(diverged(format!("{why} while settling")));
         }
     }
     data.set_time(0.0);

@@ -288,13 +288,17 @@ impl Scene {
     /// # Errors
     /// See [`Scene::grasp_data`].
     pub fn keyframe_conditions(&self) -> Result<Vec<f64>, SceneError> {
-        let data = self.grasp_data()?;
+        Ok(self.conditions_at(&self.grasp_data()?))
+    }
+
+    /// [`Scene::keyframe_conditions`] in `data` (after `mj_kinematics` + `mj_comPos`).
+    fn conditions_at<M: ModelType>(&self, data: &MjData<M>) -> Vec<f64> {
         let o = data.xpos()[self.layout.object.body];
         let nv = self.layout.nv;
-        Ok(self.layout.arms.iter().map(|arm| {
+        self.layout.arms.iter().map(|arm| {
             let (jp, jr) = data.jac(true, true, &o, arm.ee_body);
             condition_number(&bridge::task_jacobian(&jp, &jr, nv, &arm.dof_adr, self.layout.task))
-        }).collect())
+        }).collect()
     }
 
     /// Each weld's residual `(position m, orientation)` in `data` (after `mj_kinematics`), as

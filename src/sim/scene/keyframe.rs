@@ -35,7 +35,8 @@ pub fn condition_number(j: &DMatrix<f64>) -> f64 {
 /// [`SceneError::SingularKeyframe`] naming the arm; [`SceneError::Invalid`] for the keyframe,
 /// naming the arm whose weld is off and by how much.
 pub(super) fn check(scene: &Scene, max_condition: f64) -> Result<(), SceneError> {
-    for (k, c) in scene.keyframe_conditions()?.into_iter().enumerate() {
+    let data = scene.grasp_data()?;
+    for (k, c) in scene.conditions_at(&data).into_iter().enumerate() {
         if c.is_nan() || c > max_condition {
             let arm = scene.layout.arms[k].name.clone();
             return Err(SceneError::SingularKeyframe { file: scene.file.clone(), arm, condition: c, limit: max_condition });
@@ -44,7 +45,6 @@ pub(super) fn check(scene: &Scene, max_condition: f64) -> Result<(), SceneError>
     // Every weld must hold at the keyframe: the run starts there, and a weld that is off
     // snaps shut in the first steps (a transient the measurements would blame on the
     // distributor).
-    let data = scene.grasp_data()?;
     for (arm, (pos, rot)) in scene.layout.arms.iter().zip(scene.weld_residuals(&data)) {
         if pos.is_nan() || rot.is_nan() || pos > WELD_TOLERANCE_M || rot > WELD_TOLERANCE_ROT {
             return Err(SceneError::Invalid {
