@@ -95,7 +95,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let s = run(&plan, None, RunOptions::default()).unwrap();
             assert_eq!(s.steps, 10_000);
-            black_box(s.tracking.position_rms_m)
+            black_box(s.tracking.as_ref().map(|t| t.position_rms_m))
         });
     });
     g.bench_function("harness_record_10s", |b| {
@@ -103,7 +103,7 @@ fn benches(c: &mut Criterion) {
             let mut obs = McapObserver::new(out.join("run.mcap"));
             let s = run(&plan, Some(&mut obs as &mut dyn Observer), RunOptions::default()).unwrap();
             assert_eq!(s.steps, 10_000);
-            black_box(s.tracking.position_rms_m)
+            black_box(s.tracking.as_ref().map(|t| t.position_rms_m))
         });
     });
     let mut direct = circle_plan(&out);
@@ -113,7 +113,7 @@ fn benches(c: &mut Criterion) {
             let mut obs = McapObserver::new(out.join("run_one_thread.mcap"));
             let s = run(&direct, Some(&mut obs as &mut dyn Observer), RunOptions::default()).unwrap();
             assert_eq!(s.steps, 10_000);
-            black_box(s.tracking.position_rms_m)
+            black_box(s.tracking.as_ref().map(|t| t.position_rms_m))
         });
     });
     g.finish();

@@ -3,8 +3,11 @@
 //! Exit status: 0 success (`optimal`); 1 `validate` found the native model and MuJoCo
 //! disagreeing (the quantities are named on stderr); 2 bad input (message on stderr names the file and
 //! field); 3 a valid answer that no distribution exists (`infeasible`, `singular`); 4 the
-//! solver stopped at its iteration limit. `run`: 0 `completed`, 5 `diverged`, 6 `failed`,
-//! 130 `interrupted` (Ctrl-C); the summary is written in every case.
+//! solver stopped at its iteration limit. `run`: 0 `completed` (also with warnings, unless
+//! `--strict`: then 7), 5 `diverged`, 6 `failed` (or the summary could not be written), 8
+//! `disk_full`, 128 + the signal for `interrupted` (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP); 2
+//! also when the output folder is in use by another run. The summary is written (atomically)
+//! and printed in every case.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -98,6 +101,10 @@ enum Command {
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
+        /// Exit 7 when the run completed with warnings (infeasible caps, caps or torque limits
+        /// exceeded, clamped actuators, iteration limits, a short settle phase).
+        #[arg(long)]
+        strict: bool,
     },
     /// List an MCAP file's channels, schemas, message counts, time range and metadata; says
     /// whether it was finished (a killed run's file is not: see `recover`).
@@ -241,7 +248,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
         }
         #[cfg(feature = "sim")]
-        Command::Run { experiment, out, duration, method, format, quiet } => run_experiment(&experiment, out, duration, method, format, quiet),
+        Command::Run { experiment, out, duration, method, format, quiet, strict } => run_experiment(&experiment, out, duration, method, format, quiet, strict),
         Command::Inspect { file, format } => {
             let report = coload::record::inspect(&file)?;
             match format {
@@ -284,13 +291,17 @@ fn run_experiment(
     method: Option<Method>,
     format: Format,
     quiet: bool,
+    strict: bool,
 ) -> anyhow::Result<ExitCode> {
     use std::io::IsTerminal;
     use std::sync::Arc;
-    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 
     use coload::experiment::Experiment;
     use coload::report::summary::{RunStatus, render_table};
+    use coload::sim::run::output::OutputDir;
     use coload::sim::run::{RunOptions, run};
     use coload::sim::run_setup::plan;
 
@@ -310,14 +321,17 @@ fn run_experiment(
         exp.spec.distributor.method = m;
     }
     let plan = plan(exp, out.as_deref())?;
-    std::fs::create_dir_all(&plan.out_dir)
-        .with_context(|| format!("{}: cannot create the output folder", plan.out_dir.display()))?;
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second Ctrl-C while finishing falls through to the default (the handler stays set,
-        // so the run still ends cleanly at the next step).
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    let out_dir = OutputDir::lock(&plan.out_dir)?;
+    // SIGINT (Ctrl-C), SIGTERM (timeout, kill, Slurm, container stops) and SIGHUP stop the
+    // run cleanly after the current step; a second one of the same kind while finishing
+    // falls through to the default action (terminate).
+    let stop = Arc::new(AtomicUsize::new(0));
+    let armed = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM, SIGHUP] {
+        // In this order: the first signal finds `armed` false (no default action), then arms it.
+        let _ = signal_hook::flag::register_conditional_default(sig, armed.clone())
+            .and_then(|_| signal_hook::flag::register(sig, armed.clone()))
+            .and_then(|_| signal_hook::flag::register_usize(sig, stop.clone(), sig as usize));
     }
     let show = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
     let bar = show.then(|| {
@@ -333,25 +347,39 @@ fn run_experiment(
     let progress: Option<Box<dyn FnMut(usize, usize)>> = bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize)>);
     let mut mcap = plan.experiment.spec.record.mcap.then(|| coload::sim::record_run::McapObserver::new(plan.out_dir.join("run.mcap")));
     let observer = mcap.as_mut().map(|m| m as &mut dyn coload::sim::run::Observer);
-    let summary = run(&plan, observer, RunOptions { stop: Some(stop), progress })?;
+    let mut summary = run(&plan, observer, RunOptions { stop: Some(stop.clone()), progress })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let path = plan.out_dir.join("summary.json");
-    let json = serde_json::to_string_pretty(&summary)?;
-    std::fs::write(&path, json + "\n").with_context(|| format!("{}: cannot write the summary", path.display()))?;
+    // The figures are printed whatever happens to the summary file.
+    let written = out_dir.write_summary(&summary);
+    if let Err(e) = &written {
+        summary.files.retain(|f| f != "summary.json");
+        if e.is_disk_full() {
+            summary.status = RunStatus::DiskFull;
+        }
+    }
     match format {
         Format::Json => emit(&(serde_json::to_string_pretty(&summary)? + "\n")),
         Format::Table => {
             emit(&render_table(&summary));
             let dir = plan.out_dir.display();
-            emit(&format!("wrote {}\n", summary.files.iter().map(|f| format!("{dir}/{f}")).collect::<Vec<_>>().join(", ")));
+            if !summary.files.is_empty() {
+                emit(&format!("wrote {}\n", summary.files.iter().map(|f| format!("{dir}/{f}")).collect::<Vec<_>>().join(", ")));
+            }
         }
     }
+    if let Err(e) = &written {
+        eprintln!("coload: error: {e}");
+    }
+    let sig = stop.load(Ordering::Relaxed);
     Ok(ExitCode::from(match summary.status {
+        RunStatus::Completed if strict && !summary.warnings.is_empty() => 7,
+        RunStatus::Completed if written.is_err() => 6,
         RunStatus::Completed => 0,
         RunStatus::Diverged => 5,
         RunStatus::Failed => 6,
-        RunStatus::Interrupted => 130,
+        RunStatus::DiskFull => 8,
+        RunStatus::Interrupted => u8::try_from(128 + sig).unwrap_or(130),
     }))
 }

@@ -223,6 +223,16 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     // The native model and the object beliefs.
     let mut native = native::build_scene(model).map_err(|source| SetupError::Native { file: file.clone(), source })?;
     let o = &spec.object;
+    if spec.control.model == crate::experiment::spec::ModelChoice::Mujoco
+        && let Some(key) = [("mass", o.mass.is_some()), ("com", o.com.is_some()), ("inertia", o.inertia.is_some())].iter().find(|k| k.1).map(|k| k.0)
+    {
+        return Err(exp
+            .invalid(
+                format!("object.{key}"),
+                "is a belief of the native controller; with control.model: mujoco the controller uses MuJoCo's model of the scene, which holds the scene's object. Remove the object belief, or use control.model: native to study a wrong belief".to_owned(),
+            )
+            .into());
+    }
     if o.mass.is_some() || o.com.is_some() || o.inertia.is_some() {
         let b = &native.object;
         let obj = RigidObject::new(

@@ -34,9 +34,9 @@ fn run_short(file: &Path, duration: Option<f64>, method: Option<Method>, tag: &s
 
 fn assert_agreement(s: &RunSummary) {
     assert_eq!(s.status, RunStatus::Completed, "{:?}", s.reason);
-    assert!(s.model_agreement.max_rel_error <= 1e-8, "model agreement {:e}", s.model_agreement.max_rel_error);
-    assert!(s.model_agreement.ticks > 0 && s.wrench_agreement.ticks > 0);
-    assert!(s.wrench_agreement.rms_rel_error <= 0.02, "wrench agreement rms {:e}", s.wrench_agreement.rms_rel_error);
+    assert!(s.model_agreement.as_ref().unwrap().max_rel_error <= 1e-8, "model agreement {:e}", s.model_agreement.as_ref().unwrap().max_rel_error);
+    assert!(s.model_agreement.as_ref().unwrap().ticks > 0 && s.wrench_agreement.as_ref().unwrap().ticks > 0);
+    assert!(s.wrench_agreement.as_ref().unwrap().rms_rel_error <= 0.02, "wrench agreement rms {:e}", s.wrench_agreement.as_ref().unwrap().rms_rel_error);
 }
 
 #[test]
@@ -44,17 +44,19 @@ fn tri_arm_circle_meets_the_issue_figures() {
     // 3 s: the 2 s ramp and one second at full speed (0.079 m/s, 0.079 m/s^2 centripetal).
     let (s, dir) = run_short(&experiment("tri_arm_circle"), Some(3.0), None, "circle");
     assert_agreement(&s);
-    assert!(s.tracking.position_rms_m <= 1e-3, "position rms {}", s.tracking.position_rms_m);
-    assert!(s.tracking.orientation_rms_rad <= 0.01, "orientation rms {}", s.tracking.orientation_rms_rad);
+    assert!(s.tracking.as_ref().unwrap().position_rms_m <= 1e-3, "position rms {}", s.tracking.as_ref().unwrap().position_rms_m);
+    assert!(s.tracking.as_ref().unwrap().orientation_rms_rad <= 0.01, "orientation rms {}", s.tracking.as_ref().unwrap().orientation_rms_rad);
     assert_eq!(s.steps, 3000);
     assert!((s.sim_time_s - 3.0).abs() < 1e-9);
-    assert_eq!(s.wrench_agreement.ticks, 300);
+    assert_eq!(s.wrench_agreement.as_ref().unwrap().ticks, 300);
     assert_eq!(s.solver.method, "dual");
     assert_eq!(s.solver.infeasible_steps, 0);
-    assert!(s.solver.median_ns > 0 && s.solver.median_ns <= s.solver.p99_ns && s.solver.p99_ns <= s.solver.max_ns);
+    let (med, p99, max) = (s.solver.median_ns.unwrap(), s.solver.p99_ns.unwrap(), s.solver.max_ns.unwrap());
+    assert!(med > 0 && med <= p99 && p99 <= max);
     // The object moved: the arms worked against gravity and motion.
     for a in &s.arms {
-        assert!(a.power_peak > a.power_mean && a.power_mean > 0.0 && a.energy > 0.0, "{a:?}");
+        let (peak, mean, energy) = (a.power_peak.unwrap(), a.power_mean.unwrap(), a.energy.unwrap());
+        assert!(peak > mean && mean > 0.0 && energy > 0.0, "{a:?}");
     }
     assert!(s.files.iter().any(|f| f == "run.mcap"));
     assert!(dir.join("run.mcap").is_file());
@@ -68,26 +70,26 @@ fn tri_arm_capped_respects_the_cap_where_it_binds() {
     let a1 = capped.arms.iter().find(|a| a.name == "a1").unwrap();
     let cap = a1.power_cap.unwrap();
     // The cap binds (the peak sits on it) and no feasible step exceeds it.
-    assert!(a1.power_peak >= cap * 0.999 && a1.power_peak <= cap * (1.0 + 1e-6), "a1 peak {} cap {cap}", a1.power_peak);
+    assert!(a1.power_peak.unwrap() >= cap * 0.999 && a1.power_peak.unwrap() <= cap * (1.0 + 1e-6), "a1 peak {} cap {cap}", a1.power_peak.unwrap());
     for a in &capped.arms {
-        assert_eq!(a.time_over_cap_s, 0.0, "{} over its cap", a.name);
+        assert_eq!(a.time_over_cap_s, Some(0.0), "{} over its cap", a.name);
     }
     assert_eq!(capped.solver.infeasible_steps, 0);
     // Unconstrained on the same path exceeds a1's cap for part of the run: the cap matters.
     let (free, _) = run_short(&file, Some(4.0), Some(Method::Unconstrained), "capped_free");
     let a1_free = free.arms.iter().find(|a| a.name == "a1").unwrap();
-    assert!(a1_free.power_peak > cap * 1.01, "unconstrained a1 peak {} vs cap {cap}", a1_free.power_peak);
-    assert!(a1_free.time_over_cap_s > 0.1, "unconstrained time over cap {}", a1_free.time_over_cap_s);
+    assert!(a1_free.power_peak.unwrap() > cap * 1.01, "unconstrained a1 peak {} vs cap {cap}", a1_free.power_peak.unwrap());
+    assert!(a1_free.time_over_cap_s.unwrap() > 0.1, "unconstrained time over cap {:?}", a1_free.time_over_cap_s);
     // The capped optimum costs more total energy than the unconstrained minimum, but not much.
-    assert!(capped.total.energy >= free.total.energy * (1.0 - 1e-9));
-    assert!(capped.total.energy <= free.total.energy * 1.05);
+    assert!(capped.total.energy.unwrap() >= free.total.energy.unwrap() * (1.0 - 1e-9));
+    assert!(capped.total.energy.unwrap() <= free.total.energy.unwrap() * 1.05);
 }
 
 #[test]
 fn planar_3arm_lift_tracks_and_agrees() {
     let (s, _) = run_short(&experiment("planar_3arm_lift"), Some(2.0), None, "planar");
     assert_agreement(&s);
-    assert!(s.tracking.position_rms_m <= 1e-3 && s.tracking.orientation_rms_rad <= 0.01, "{:?}", s.tracking);
+    assert!(s.tracking.as_ref().unwrap().position_rms_m <= 1e-3 && s.tracking.as_ref().unwrap().orientation_rms_rad <= 0.01, "{:?}", s.tracking);
 }
 
 #[test]
@@ -95,7 +97,7 @@ fn quad_arm_waypoints_tracks_and_agrees() {
     let (s, _) = run_short(&experiment("quad_arm_waypoints"), Some(2.0), None, "quad");
     assert_agreement(&s);
     assert_eq!(s.arms.len(), 4);
-    assert!(s.tracking.position_rms_m <= 1e-3 && s.tracking.orientation_rms_rad <= 0.01, "{:?}", s.tracking);
+    assert!(s.tracking.as_ref().unwrap().position_rms_m <= 1e-3 && s.tracking.as_ref().unwrap().orientation_rms_rad <= 0.01, "{:?}", s.tracking);
 }
 
 #[test]
@@ -103,7 +105,7 @@ fn ring8_lift_tracks_and_agrees() {
     let (s, _) = run_short(&experiment("ring8_lift"), Some(1.0), None, "ring8");
     assert_agreement(&s);
     assert_eq!(s.arms.len(), 8);
-    assert!(s.tracking.position_rms_m <= 1e-3 && s.tracking.orientation_rms_rad <= 0.01, "{:?}", s.tracking);
+    assert!(s.tracking.as_ref().unwrap().position_rms_m <= 1e-3 && s.tracking.as_ref().unwrap().orientation_rms_rad <= 0.01, "{:?}", s.tracking);
 }
 
 #[test]
@@ -118,11 +120,14 @@ fn mujoco_model_controller_gives_the_same_run() {
     let (native, _) = run_short(&file, Some(0.5), None, "native_model");
     assert_eq!(mj.status, RunStatus::Completed, "{:?}", mj.reason);
     assert_eq!(mj.model, "mujoco");
+    // MuJoCo compared with itself is not a measurement: no figure, and a note saying why.
+    assert!(mj.model_agreement.is_none(), "{:?}", mj.model_agreement);
+    assert!(mj.model_agreement_note.as_deref().is_some_and(|n| n.contains("measures nothing")));
     // The two models agree to ~1e-15, so the runs agree far below the tracking error.
     for (a, b) in mj.arms.iter().zip(&native.arms) {
-        assert!((a.energy - b.energy).abs() <= 1e-9 * b.energy, "{}: {} vs {}", a.name, a.energy, b.energy);
+        assert!((a.energy.unwrap() - b.energy.unwrap()).abs() <= 1e-9 * b.energy.unwrap(), "{}: {:?} vs {:?}", a.name, a.energy, b.energy);
     }
-    assert!((mj.tracking.position_rms_m - native.tracking.position_rms_m).abs() < 1e-9);
+    assert!((mj.tracking.as_ref().unwrap().position_rms_m - native.tracking.as_ref().unwrap().position_rms_m).abs() < 1e-9);
 }
 
 #[test]
@@ -178,8 +183,14 @@ fn torques_beyond_what_mujoco_accepts_stop_the_run_and_leave_no_log_file() {
     // replace such a control by zero (mjWARN_BADCTRL) and append a warning to MUJOCO_LOG.TXT in
     // the working directory; the run must stop as diverged first, naming the arm and torque.
     let dir = out_dir("huge_gains");
-    let text = std::fs::read_to_string(experiment("tri_arm_circle")).unwrap().replace("kp: 400.0, kd: 40.0", "kp: 1.0e14, kd: 40.0");
+    // Divergence thresholds out of reach, so that the torque check (not the tracking check,
+    // which stops such a run earlier by default) is what ends it.
+    let text = std::fs::read_to_string(experiment("tri_arm_circle"))
+        .unwrap()
+        .replace("kp: 400.0, kd: 40.0", "kp: 1.0e14, kd: 40.0")
+        .replace("  model: native\n", "  model: native\n  divergence: {position_error_m: 1.0e30, orientation_error_rad: 1.0e30}\n");
     assert_eq!(text.matches("kp: 1.0e14").count(), 2);
+    assert!(text.contains("1.0e30"));
     let scene = root().join("models/tri_arm.xml");
     let text = text.replace("scene: ../models/tri_arm.xml", &format!("scene: {}", scene.display()));
     let file = dir.join("huge_gains.yaml");
@@ -211,8 +222,8 @@ fn the_reference_point_is_the_point_that_tracks_the_trajectory() {
     let plan = plan(exp, Some(&dir)).unwrap();
     let s = run(&plan, None, RunOptions::default()).unwrap();
     assert_agreement(&s);
-    assert!(s.tracking.position_max_m < 1e-4, "P tracking max {}", s.tracking.position_max_m);
-    assert!(s.tracking.orientation_max_rad < 1e-3);
+    assert!(s.tracking.as_ref().unwrap().position_max_m < 1e-4, "P tracking max {}", s.tracking.as_ref().unwrap().position_max_m);
+    assert!(s.tracking.as_ref().unwrap().orientation_max_rad < 1e-3);
 }
 
 #[test]
@@ -223,20 +234,28 @@ fn infeasible_caps_follow_the_policy_and_are_counted() {
     assert!(text.contains("power_cap: 200.0"));
     let file = experiment("tri_arm_circle");
     // Policy `balanced` (default): the run goes on with the balanced distribution; every step
-    // is counted and none of them counts as time over a cap (the caps were infeasible).
+    // is counted as infeasible, and as over the cap (the torques applied exceed it), on
+    // infeasible steps.
     let mut exp = Experiment::parse(&file, text.clone()).unwrap();
     exp.spec.duration = 0.5;
     let dir = out_dir("infeasible_balanced");
     let s = run(&plan(exp, Some(&dir)).unwrap(), None, RunOptions::default()).unwrap();
     assert_eq!(s.status, RunStatus::Completed, "{:?}", s.reason);
     assert_eq!(s.solver.infeasible_steps, s.steps, "every step infeasible");
-    assert!(s.tracking.position_rms_m < 1e-3, "the balanced distribution still carries the box");
+    let caps = s.caps.as_ref().unwrap();
+    assert_eq!(caps.infeasible_steps, s.steps);
+    assert_eq!(caps.infeasible_time_s, 0.5, "time from the step count");
+    assert!(caps.cap_scale_max.unwrap() > 1.5, "{caps:?}");
+    assert!(s.warnings.iter().any(|w| w.kind == coload::report::summary::WarningKind::CapsInfeasible && w.steps == s.steps), "{:?}", s.warnings);
+    assert!(s.tracking.as_ref().unwrap().position_rms_m < 1e-3, "the balanced distribution still carries the box");
     for a in &s.arms {
-        assert!(a.power_peak > 200.0, "{}: the caps cannot be met ({})", a.name, a.power_peak);
-        assert_eq!(a.time_over_cap_s, 0.0, "infeasible steps are not counted as over the cap");
+        assert!(a.power_peak.unwrap() > 200.0, "{}: the caps cannot be met ({:?})", a.name, a.power_peak);
+        assert_eq!(a.time_over_cap_s, Some(0.5), "every step exceeds the cap");
+        assert_eq!(a.time_over_cap_infeasible_s, Some(0.5), "on infeasible steps");
+        assert_eq!(a.time_over_cap_feasible_s, Some(0.0));
     }
     // The balanced distribution loads every arm to the same fraction s* of its cap.
-    let ratios: Vec<f64> = s.arms.iter().map(|a| a.power_peak / a.power_cap.unwrap()).collect();
+    let ratios: Vec<f64> = s.arms.iter().map(|a| a.power_peak.unwrap() / a.power_cap.unwrap()).collect();
     assert!(ratios.iter().all(|r| (r - ratios[0]).abs() < 0.05 * ratios[0]), "{ratios:?}");
     // Policy `stop`: the run ends as failed at the first infeasible step, naming s*.
     let mut exp = Experiment::parse(&file, text.replace("distributor:\n  method: dual", "distributor:\n  method: dual\n  on_infeasible: stop")).unwrap();

@@ -211,9 +211,9 @@ fn a_full_disk_is_reported_not_swallowed() {
     let dir = out_dir("full");
     std::os::unix::fs::symlink("/dev/full", dir.join("run.mcap")).unwrap();
     let out = run_circle(&dir, 0.2);
-    assert_eq!(out.status.code(), Some(6), "{}", String::from_utf8_lossy(&out.stdout));
+    assert_eq!(out.status.code(), Some(8), "a full disk has its own exit code; {}", String::from_utf8_lossy(&out.stdout));
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["status"], "failed");
+    assert_eq!(summary["status"], "disk_full");
     let reason = summary["reason"].as_str().unwrap();
     assert!(reason.contains("No space left") && reason.contains("run.mcap"), "{reason}");
 }

@@ -1,0 +1,90 @@
+//! The step's boundary with MuJoCo's actuators and state: the torques to `ctrl`, the check of
+//! the state after `mj_step2`, and the figures of the scene the run's warnings need.
+
+use mujoco_rs::mujoco_c::{mjMAXVAL, mjtWarning};
+use mujoco_rs::prelude::*;
+use nalgebra::DVector;
+
+use crate::experiment::spec::Feedback;
+use crate::sim::run_setup::RunPlan;
+use crate::sim::scene::Scene;
+
+/// `ctrl = tau / (gear gain)` for every arm joint, clamped to a limited range; `clamped[k]` is
+/// set when a value of arm k was clamped. Returns whether any was.
+///
+/// # Errors
+/// A control that is not finite or beyond MuJoCo's `mjMAXVAL` (1e10), which MuJoCo would
+/// silently replace by zero (`mjWARN_BADCTRL`): nothing is written then, and the run stops.
+pub(super) fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVector<f64>], clamped: &mut [bool]) -> Result<bool, String> {
+    for (p, tau) in plan.arms.iter().zip(torques) {
+        for (j, (drv, &x)) in p.drives.iter().zip(tau.iter()).enumerate() {
+            let u = x / drv.scale;
+            if u.is_nan() || u.abs() > mjMAXVAL {
+                return Err(format!(
+                    "arm `{}` joint {j}: torque {x:.3e} is not finite or beyond what MuJoCo accepts ({mjMAXVAL:e}); \
+                     the control diverged (lower the feedback gains, or check the trajectory and the object)",
+                    p.name
+                ));
+            }
+        }
+    }
+    let mut any = false;
+    let ctrl = data.ctrl_mut();
+    for ((p, tau), c) in plan.arms.iter().zip(torques).zip(clamped.iter_mut()) {
+        *c = false;
+        for (drv, &x) in p.drives.iter().zip(tau.iter()) {
+            let mut u = x / drv.scale;
+            if let Some((lo, hi)) = drv.range {
+                let v = u.clamp(lo, hi);
+                *c |= v != u;
+                u = v;
+            }
+            ctrl[drv.ctrl] = u;
+        }
+        any |= *c;
+    }
+    Ok(any)
+}
+
+/// Why the state after `mj_step2` has diverged, if it has: a non-finite `qpos`/`qvel`, or
+/// MuJoCo's bad-acceleration warning (auto-reset is off, so the state is kept as it is).
+pub(super) fn mujoco_divergence(data: &MjData<Box<MjModel>>) -> Option<&'static str> {
+    if !data.qpos().iter().chain(data.qvel()).all(|v| v.is_finite()) {
+        Some("non-finite state")
+    } else if data.warning()[mjtWarning::mjWARN_BADQACC as usize].number > 0 {
+        Some("MuJoCo reported a bad acceleration (mjWARN_BADQACC)")
+    } else {
+        None
+    }
+}
+
+/// The largest time constant (s) of the scene's welds (`solref[0]` when positive, MuJoCo's
+/// "time constant" form); `None` when every weld uses the direct (negative) form.
+pub(super) fn weld_time_constant(scene: &Scene) -> Option<f64> {
+    let model = scene.model();
+    scene
+        .layout()
+        .arms
+        .iter()
+        .map(|a| model.eq_solref()[a.weld][0])
+        .filter(|t| *t > 0.0)
+        .reduce(f64::max)
+}
+
+/// Why the feedback is likely unstable at step `dt`, for a divergence message (empty when
+/// it is not): a PD loop sampled at `dt` is stable only while `kp dt^2` and `kd dt` are well
+/// below 1.
+pub(super) fn gains_hint(feedback: &Feedback, dt: f64) -> String {
+    let Feedback::Pd { position, orientation } = feedback else { return String::new() };
+    let kp = position.kp.max(orientation.kp);
+    let kd = position.kd.max(orientation.kd);
+    let (a, b) = (kp * dt * dt, kd * dt);
+    if a > 0.5 || b > 1.0 {
+        format!(
+            "; the feedback is unstable at this timestep: kp dt^2 = {a:.3} and kd dt = {b:.3} \
+             (a sampled PD loop needs both well below 1): lower control.feedback or the timestep"
+        )
+    } else {
+        String::new()
+    }
+}

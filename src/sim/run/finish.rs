@@ -1,0 +1,117 @@
+//! The end of a run: the summary from the accumulators and the way the run stopped, and how a
+//! recording error becomes a status (a full disk is `disk_full`, anything else `failed`).
+
+use std::error::Error;
+
+use super::Stop;
+use crate::experiment::spec::ModelChoice;
+use crate::report::summary::{RunStatus, RunSummary, Total, steps_to_time};
+use crate::report::warnings;
+use crate::sim::run_setup::RunPlan;
+
+use super::step::Stepper;
+
+/// Whether `e` (or one of its causes) says the disk is full (`ENOSPC`, `EDQUOT`, or the text
+/// of either when an error was carried across a thread as a string).
+pub fn is_disk_full(e: &(dyn Error + 'static)) -> bool {
+    let mut cur: Option<&(dyn Error + 'static)> = Some(e);
+    while let Some(err) = cur {
+        if let Some(io) = err.downcast_ref::<std::io::Error>()
+            && (io.kind() == std::io::ErrorKind::StorageFull
+                || io.kind() == std::io::ErrorKind::QuotaExceeded
+                || matches!(io.raw_os_error(), Some(28 | 122)))
+        {
+            return true;
+        }
+        let text = err.to_string();
+        if text.contains("No space left on device") || text.contains("Disk quota exceeded") || text.contains("storage full") {
+            return true;
+        }
+        cur = err.source();
+    }
+    false
+}
+
+/// The stop of a recording error at step `step`: `disk_full` when the disk is full.
+pub(super) fn recording_stop(e: &(dyn Error + 'static), step: usize, context: String) -> Stop {
+    let status = if is_disk_full(e) { RunStatus::DiskFull } else { RunStatus::Failed };
+    let tail = if status == RunStatus::DiskFull { "; the disk is full: the recording ends at the last complete chunk (see `coload inspect`)" } else { "" };
+    Stop { status, reason: format!("{context}: {e}{tail}"), step, settling: false }
+}
+
+/// The note on `model_agreement` when it is not measured.
+fn model_note(plan: &RunPlan) -> Option<String> {
+    (plan.experiment.spec.control.model == ModelChoice::Mujoco)
+        .then(|| "control.model: mujoco: the controller's model is MuJoCo's own, so comparing it with MuJoCo measures nothing".to_owned())
+}
+
+/// The summary of the run held by `s`, which stopped as `stop` (`None`: completed) after
+/// `wall_s` seconds of wall time.
+pub(super) fn summarise(s: &Stepper<'_>, stop: Option<Stop>, wall_s: f64, weld_time_constant: Option<f64>) -> RunSummary {
+    let plan = s.plan;
+    let spec = &plan.experiment.spec;
+    let dt = plan.dt;
+    let acc = &s.acc;
+    let sim_time = steps_to_time(s.steps_done, dt);
+    let (status, reason, stopped_at, settling) = match stop {
+        Some(st) => (st.status, Some(st.reason), Some(if st.settling { 0.0 } else { steps_to_time(st.step, dt) }), st.settling),
+        None => (RunStatus::Completed, None, None, false),
+    };
+    let mujoco_model = spec.control.model == ModelChoice::Mujoco;
+    RunSummary {
+        name: spec.name.clone(),
+        experiment: plan.experiment.file.display().to_string(),
+        scene: plan.scene.file.clone(),
+        status,
+        reason,
+        stopped_at_s: stopped_at,
+        stopped_while_settling: settling,
+        steps: s.steps_done,
+        timestep_s: dt,
+        sim_time_s: sim_time,
+        wall_time_s: wall_s,
+        realtime_factor: (wall_s > 0.0 && s.steps_done > 0).then(|| sim_time / wall_s),
+        model: match spec.control.model {
+            ModelChoice::Native => "native".into(),
+            ModelChoice::Mujoco => "mujoco".into(),
+        },
+        seed: spec.seed,
+        warnings: warnings::collect(acc, dt, spec.control.settle, weld_time_constant),
+        tracking: acc.tracking(),
+        wrench_agreement: acc.wrench_agreement(),
+        model_agreement: if mujoco_model { None } else { acc.model_agreement() },
+        model_agreement_note: model_note(plan),
+        caps: acc.caps(dt),
+        arms: acc.arm_summaries(dt),
+        total: Total { energy: acc.total_energy(dt), power_peak: (!acc.solve_ns.is_empty()).then_some(acc.total_peak) },
+        solver: acc.solver(spec.distributor.method.as_str()),
+        files: vec!["summary.json".into()],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_disk_full;
+
+    #[test]
+    fn disk_full_is_found_in_the_chain_and_in_text() {
+        let e = std::io::Error::from_raw_os_error(28);
+        assert!(is_disk_full(&e));
+        #[derive(Debug)]
+        struct Wrap(std::io::Error);
+        impl std::fmt::Display for Wrap {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("writing chunk")
+            }
+        }
+        impl std::error::Error for Wrap {
+            fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+                Some(&self.0)
+            }
+        }
+        assert!(is_disk_full(&Wrap(std::io::Error::from_raw_os_error(28))));
+        assert!(!is_disk_full(&Wrap(std::io::Error::from_raw_os_error(13))));
+        let s: Box<dyn std::error::Error + Send + Sync> = "writer thread: No space left on device (os error 28)".into();
+        assert!(is_disk_full(&*s));
+    }
+}

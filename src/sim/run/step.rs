@@ -1,0 +1,193 @@
+//! One step of the run, and of the settle phase before it (the same step driven by the
+//! at-rest motion, unrecorded and uncounted): `mj_step1`, the desired motion, the feedback,
+//! the controller, the distributor, the torques, `mj_step2`, the checks, the accounting and,
+//! at recorded ticks, the measurement and the observer. Every reason to stop is a [`Stop`]
+//! returned from here.
+
+use std::time::Instant;
+
+use mujoco_rs::prelude::*;
+
+use super::account::cap_feasibility;
+use super::actuate::{gains_hint, mujoco_divergence, write_ctrl};
+use super::{ArmTick, Observer, Stop, Tick};
+use crate::distributor::{Distributor, Status};
+use crate::experiment::control::commanded_acceleration;
+use crate::experiment::spec::InfeasiblePolicy;
+use crate::report::summary::{Accumulators, ArmStep, RunStatus};
+use crate::robot::RigidMotion;
+use crate::robot::math::pose_error;
+use crate::sim::controller::{Controller, object_state};
+use crate::sim::measure::measure;
+use crate::sim::oracle::Oracle;
+use crate::sim::run_setup::RunPlan;
+
+/// Which phase a step belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Phase {
+    /// Holding the start pose at rest before the run (not recorded, not counted).
+    Settle,
+    /// Step `i` of the run.
+    Run(usize),
+}
+
+/// The loop's state and buffers, allocated once.
+pub(super) struct Stepper<'p> {
+    pub plan: &'p RunPlan,
+    pub data: MjData<Box<MjModel>>,
+    pub oracle: Oracle,
+    pub ctl: Controller,
+    /// The distributor at recorded ticks (s* and internal wrenches reported).
+    pub distributor: Distributor,
+    /// The distributor between ticks (neither reported unless the method needs them).
+    pub quiet: Distributor,
+    /// The balanced solve that gives s* on steps where the method did not.
+    pub cap_scale: Distributor,
+    pub acc: Accumulators,
+    pub ticks: Vec<ArmTick>,
+    pub clamped: Vec<bool>,
+    pub qacc_cmd: Vec<f64>,
+    pub scratch: Vec<f64>,
+    pub qpos0: Vec<f64>,
+    pub qvel0: Vec<f64>,
+    pub warm0: Vec<f64>,
+    /// Steps of the run completed (`mj_step2` done).
+    pub steps_done: usize,
+}
+
+impl Stepper<'_> {
+    /// One step of `phase`.
+    pub(super) fn step(&mut self, phase: Phase, mut observer: Option<&mut (dyn Observer + '_)>) -> Result<(), Stop> {
+        let Stepper { plan, data, oracle, ctl, distributor, quiet, cap_scale, acc, ticks, clamped, qacc_cmd, scratch, qpos0, qvel0, warm0, steps_done } = self;
+        let plan: &RunPlan = plan;
+        let spec = &plan.experiment.spec;
+        let lay = plan.scene.layout();
+        let (settling, step) = match phase {
+            Phase::Settle => (true, 0),
+            Phase::Run(i) => (false, i),
+        };
+        let stop = |status: RunStatus, reason: String| Stop { status, reason, step, settling };
+        data.step1();
+        let t = data.time();
+        let at = if settling { "while settling".to_owned() } else { format!("at t = {} s", crate::report::summary::steps_to_time(step, plan.dt)) };
+        let record = !settling && plan.record_rate.is_tick(step);
+        let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
+        // The trajectory moves the reference point's frame P; the controller works at the body
+        // origin O, whose desired motion follows rigidly. Tracking is measured at P.
+        let reference_is_origin = plan.reference.pos == nalgebra::Vector3::zeros();
+        let desired_p = if settling { RigidMotion::at_rest(plan.start.compose(&plan.reference)) } else { plan.trajectory.sample(t) };
+        let desired = if reference_is_origin { desired_p } else { desired_p.of_attached_frame(&plan.reference.inverse()) };
+        let (accel, err_o) = commanded_acceleration(&desired, &pose, &twist, &spec.control.feedback);
+        let err = if reference_is_origin { err_o } else { pose_error(&desired_p.pose, &pose.compose(&plan.reference)) };
+        let (pos_err, rot_err) = (err.fixed_rows::<3>(0).norm(), err.fixed_rows::<3>(3).norm());
+        if !settling {
+            acc.position.push(pos_err);
+            acc.orientation.push(rot_err);
+        }
+        let div = spec.control.divergence;
+        let hint = || gains_hint(&spec.control.feedback, plan.dt);
+        if !(pos_err <= div.position_error_m && rot_err <= div.orientation_error_rad) {
+            return Err(stop(
+                RunStatus::Diverged,
+                format!(
+                    "tracking error {pos_err:.3e} m / {rot_err:.3e} rad {at} past the divergence thresholds ({} m, {} rad){}",
+                    div.position_error_m,
+                    div.orientation_error_rad,
+                    hint()
+                ),
+            ));
+        }
+        // A failure of the controller or a singular distribution after an unstable feedback
+        // has thrown the arms about is a divergence, with its cause.
+        let unstable = |what: String| {
+            let h = hint();
+            if h.is_empty() { stop(RunStatus::Failed, what) } else { stop(RunStatus::Diverged, format!("{what}{h}")) }
+        };
+        if record {
+            qpos0.copy_from_slice(data.qpos());
+            qvel0.copy_from_slice(data.qvel());
+            warm0.copy_from_slice(data.qacc_warmstart());
+        }
+        ctl.compute(lay, &plan.arms, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
+            .map_err(|e| unstable(format!("controller {at}: {e}")))?;
+        let problem = ctl.problem();
+        let method = spec.distributor.method;
+        let t0 = Instant::now();
+        let solved = if record { distributor.solve(problem, method) } else { quiet.solve(problem, method) };
+        let ns = t0.elapsed().as_nanos() as u64;
+        let d = solved.map_err(|e| stop(RunStatus::Failed, format!("distributor {at}: {e}")))?;
+        if d.status == Status::Singular {
+            let arm = d.singular_arm.map_or_else(String::new, |(k, c)| format!(": arm `{}` condition {}", plan.arms[k].name, fmt_condition(c)));
+            return Err(unstable(format!("distributor singular {at}{arm}")));
+        }
+        if !settling {
+            acc.solve_ns.push(ns);
+            match d.status {
+                Status::IterationLimit => acc.iteration_limit_steps += 1,
+                Status::Infeasible => acc.method_infeasible_steps += 1,
+                Status::Optimal | Status::Singular => {}
+            }
+            if d.status == Status::Infeasible && spec.distributor.on_infeasible == InfeasiblePolicy::Stop {
+                let s = d.cap_scale_needed.map_or_else(String::new, |s| format!(" (cap scale needed {s:.4})"));
+                return Err(stop(RunStatus::Failed, format!("caps infeasible {at}{s}; on_infeasible: stop")));
+            }
+        }
+        let any_clamped = write_ctrl(plan, data, &d.torques, clamped).map_err(|why| stop(RunStatus::Diverged, format!("{at}, {why}")))?;
+        if !settling {
+            let infeasible = cap_feasibility(plan, problem, d, cap_scale, step, acc);
+            acc.clamped_steps += usize::from(any_clamped);
+            acc.push_total(d.powers.iter().sum());
+            for (k, a) in acc.arms.iter_mut().enumerate() {
+                a.push(step, ArmStep { power: d.powers[k], torque_utilisation: d.torque_utilisation[k], clamped: clamped[k] }, infeasible);
+            }
+        }
+        data.step2();
+        if !settling {
+            *steps_done = step + 1;
+        }
+        if let Some(why) = mujoco_divergence(data) {
+            return Err(stop(RunStatus::Diverged, format!("{why} {at}{}", hint())));
+        }
+        if record {
+            let (wrench_err, obj_err) = measure(plan, data, oracle, ctl, d, qpos0, qvel0, &accel, &pose, qacc_cmd, ticks, acc)
+                .map_err(|e| stop(RunStatus::Failed, format!("measurement {at}: {e}")))?;
+            if let Some(obs) = observer.as_deref_mut() {
+                let tick = Tick {
+                    step,
+                    time: t,
+                    qpos: qpos0,
+                    qvel: qvel0,
+                    qacc: data.qacc(),
+                    qacc_warmstart: warm0,
+                    qacc_cmd,
+                    problem,
+                    ctrl: data.ctrl(),
+                    arms: ticks,
+                    distribution: d,
+                    desired: &desired,
+                    pose: &pose,
+                    twist: &twist,
+                    accel: &accel,
+                    pose_error: &err,
+                    wrench_rel_error: wrench_err,
+                    object_wrench_rel_error: obj_err,
+                    data,
+                };
+                obs.tick(&tick).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {at}")))?;
+            }
+        }
+        if !settling
+            && plan.visual_rate.is_tick(step)
+            && let Some(obs) = observer
+        {
+            obs.visual(t, data).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {at}")))?;
+        }
+        Ok(())
+    }
+}
+
+/// A condition number for a message: never "NaN" (a NaN estimate means the matrix is
+/// numerically singular).
+fn fmt_condition(c: f64) -> String {
+    if c.is_finite() { format!("{c:.3e}") } else { "infinite (numerically singular)".to_owned() }
+}
