@@ -8,6 +8,9 @@
 //!   `{x, y, z, w}`.
 //! - [`background`]: a writer thread for a [`Recorder`] (the producer encodes, the thread
 //!   compresses and writes).
+//! - [`schema_check`]: whether Foxglove's JSON Schema parser accepts a schema (every JSON
+//!   channel's schema is checked when the channel is added).
+//! - [`layout`]: the Foxglove layout of a run, one power-vs-cap plot series per arm.
 //! - [`inspect()`]: what a recording holds and whether it was finished.
 //! - [`recover()`]: repairs the file of a killed run (keeps every complete chunk).
 //!
@@ -42,14 +45,17 @@ pub mod error;
 mod finite;
 pub mod foxglove;
 pub mod inspect;
+pub mod layout;
 pub mod recover;
 mod scan;
+pub mod schema_check;
 pub mod writer;
 
 pub use error::RecordError;
 pub use inspect::{ChannelSummary, Inspection, TimeRange, Unfinished, inspect, recovered_name};
 pub use recover::{RecoveryReport, recover};
 pub use scan::StopReason;
+pub use schema_check::{SchemaProblem, foxglove_schema_problems};
 pub use writer::{
     ChannelId, Compression, DEFAULT_CHUNK_SIZE, RecordOptions, RecordStats, Recorder,
 };

@@ -9,7 +9,9 @@
 //! uncompressed bytes. When a chunk is full the recorder closes it and hands it to the
 //! operating system (`flush`), so a process that is killed loses at most the open chunk: a
 //! killed run's file holds every earlier chunk and can be repaired with
-//! [`crate::record::recover()`]. (Data still in the OS page cache is lost only if the machine
+//! [`crate::record::recover()`]. Every chunk holds messages: schema and channel records go
+//! into the chunk of the first message written after them, so each chunk index's time range
+//! is that of real messages. (Data still in the OS page cache is lost only if the machine
 //! itself goes down; the recorder does not `fsync`.)
 
 mod channels;

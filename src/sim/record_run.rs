@@ -17,6 +17,10 @@
 //! experiment file's text and path, the scene file's SHA-256, the versions and the seed; a
 //! metadata record `summary` is written at the end with the run's status.
 //!
+//! **Layout.** When the run starts, `DIR/layout.json` is written next to `run.mcap`: a Foxglove
+//! layout with one power-vs-cap pair of series per arm of this run
+//! ([`crate::record::layout`]); it is listed in the summary's `files`.
+//!
 //! **Ellipsoids.** Arm k's force ellipsoid is the set of pure forces `f` (moment zero) it can
 //! apply within its cap: `f^T (A_k)_ff f <= P_k,max` with `A_k = J_k W_k J_k^T` (27) and
 //! `(.)_ff` the force block, semi-axes `sqrt(P / eig)` (N); an arm without a cap is scaled by
@@ -193,6 +197,29 @@ impl McapObserver {
     }
 }
 
+/// The run's Foxglove layout, next to `run.mcap` ([`crate::record::layout`]).
+pub const LAYOUT_FILE: &str = "layout.json";
+
+impl McapObserver {
+    fn layout_path(&self) -> PathBuf {
+        self.path.with_file_name(LAYOUT_FILE)
+    }
+}
+
+/// Writes the layout for `arms` to `path` atomically (a temporary file in the same folder,
+/// then renamed), so a layout is whole or absent.
+fn write_layout(path: &Path, arms: &[String]) -> Result<(), ObserverError> {
+    let tmp = path.with_file_name(format!(".{LAYOUT_FILE}.tmp{}", std::process::id()));
+    let text = crate::record::layout::layout_text(arms);
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            format!("{}: cannot write the Foxglove layout: {e}", path.display())
+        })?;
+    Ok(())
+}
+
 fn body_frame(model: &MjModel, b: usize) -> String {
     if b == 0 {
         return "world".into();
@@ -341,6 +368,8 @@ impl Observer for McapObserver {
         });
         self.ch = Some(ch);
         self.arm_topics = lay.arms.iter().map(|a| format!("/arm/{}/state", a.name)).collect();
+        let names: Vec<String> = lay.arms.iter().map(|a| a.name.clone()).collect();
+        write_layout(&self.layout_path(), &names)?;
         self.viz_ids = std::sync::Arc::new(lay.arms.iter().map(|a| [format!("ellipsoid/{}", a.name), format!("planned/{}", a.name), format!("transmitted/{}", a.name)]).collect());
         Ok(())
     }
@@ -447,6 +476,6 @@ impl Observer for McapObserver {
         rec.metadata("summary", meta)?;
         rec.finish()?;
         let name = self.path.file_name().map_or_else(|| "run.mcap".into(), |n| n.to_string_lossy().into_owned());
-        Ok(vec![name])
+        Ok(vec![name, LAYOUT_FILE.to_string()])
     }
 }

@@ -301,7 +301,7 @@ pub fn arm_state() -> Value {
 /// Schema of [`DistributionMsg`].
 pub fn distribution() -> Value {
     top("coload.Distribution", json!({
-        "timestamp": stamp(), "method": {"type": "string"}, "status": {"enum": ["optimal", "infeasible", "singular", "iteration_limit"]},
+        "timestamp": stamp(), "method": {"type": "string"}, "status": {"type": "string", "enum": ["optimal", "infeasible", "singular", "iteration_limit"]},
         "total_power": {"type": "number"}, "powers": numbers(),
         "multipliers": plain(json!({"equality": numbers(), "power_caps": numbers()})),
         "active_set": {"type": "array", "items": {"type": "string"}}, "cap_scale_needed": opt_number(),

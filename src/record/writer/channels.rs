@@ -10,6 +10,7 @@ use serde::Serialize;
 use super::recorder::Recorder;
 use crate::record::error::RecordError;
 use crate::record::finite::first_non_finite;
+use crate::record::schema_check::foxglove_schema_problems;
 
 /// A channel of one [`Recorder`], returned by [`Recorder::json_channel`] or
 /// [`Recorder::foxglove_channel`]. It is the MCAP channel id.
@@ -34,6 +35,13 @@ pub(super) struct ChannelInfo {
     pub(super) count: u64,
 }
 
+/// A schema or channel record not yet written (see [`Recorder::write_pending`]).
+#[derive(Debug)]
+pub(super) enum Pending {
+    Schema { id: u16, name: String, encoding: String, data: Vec<u8> },
+    Channel { id: u16, schema_id: u16, topic: String, message_encoding: String },
+}
+
 /// Record framing: opcode (1) + length (8).
 const RECORD_OVERHEAD: u64 = 9;
 /// Message record header: channel id, sequence, log time, publish time.
@@ -44,16 +52,30 @@ impl Recorder {
     /// (schema encoding `jsonschema`, named `schema_name`).
     ///
     /// # Errors
-    /// [`RecordError::Channel`] if the topic is taken or the schema is not a JSON object or
-    /// boolean; I/O errors as in [`Recorder::create`].
+    /// [`RecordError::Channel`] if the topic is taken, the schema is not a JSON object, or
+    /// Foxglove's schema parser would refuse it (and drop the topic):
+    /// [`crate::record::schema_check`] names the fields; I/O errors as in [`Recorder::create`].
     pub fn json_channel(
         &mut self,
         topic: &str,
         schema_name: &str,
         json_schema: &serde_json::Value,
     ) -> Result<ChannelId, RecordError> {
-        if !(json_schema.is_object() || json_schema.is_boolean()) {
-            return Err(self.channel_error(topic, "a JSON Schema must be an object (or a boolean)"));
+        if !json_schema.is_object() {
+            return Err(self.channel_error(topic, "a JSON Schema must be an object"));
+        }
+        let problems = foxglove_schema_problems(json_schema);
+        if !problems.is_empty() {
+            let list: Vec<String> = problems.iter().map(ToString::to_string).collect();
+            return Err(self.channel_error(
+                topic,
+                &format!(
+                    "Foxglove's JSON Schema parser would refuse schema `{schema_name}` and drop the \
+                     topic: {}; give every field a `type` (nested objects `properties`, arrays \
+                     `items`)",
+                    list.join("; ")
+                ),
+            ));
         }
         let data = serde_json::to_vec(json_schema)
             .map_err(|e| self.channel_error(topic, &format!("cannot serialise the schema: {e}")))?;
@@ -90,18 +112,67 @@ impl Recorder {
         if self.channels.values().any(|c| c.topic == topic) {
             return Err(self.channel_error(topic, "a channel with this topic exists already"));
         }
-        let path = self.path.clone();
-        let writer = self.writer_mut()?;
-        let schema_id = writer
-            .add_schema(schema_name, schema_encoding, schema_data)
-            .map_err(|e| RecordError::from_mcap(&path, e))?;
-        let id = writer
-            .add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
-            .map_err(|e| RecordError::from_mcap(&path, e))?;
+        self.writer_mut()?;
+        // Ids as the `mcap` writer would give them (schemas deduplicated by content, both
+        // from 1); the records are written just before the next message (`write_pending`).
+        let key = (schema_name.to_string(), schema_encoding.to_string(), schema_data.to_vec());
+        let schema_id = match self.schema_ids.get(&key) {
+            Some(&id) => id,
+            None => {
+                let id = u16::try_from(self.schema_ids.len() + 1)
+                    .map_err(|_| self.channel_error(topic, "too many schemas (65535)"))?;
+                self.schema_ids.insert(key, id);
+                self.pending.push(Pending::Schema {
+                    id,
+                    name: schema_name.to_string(),
+                    encoding: schema_encoding.to_string(),
+                    data: schema_data.to_vec(),
+                });
+                id
+            }
+        };
+        let id = u16::try_from(self.channels.len() + 1)
+            .map_err(|_| self.channel_error(topic, "too many channels (65535)"))?;
+        self.pending.push(Pending::Channel {
+            id,
+            schema_id,
+            topic: topic.to_string(),
+            message_encoding: message_encoding.to_string(),
+        });
         self.channels.insert(id, ChannelInfo { topic: topic.to_string(), kind, count: 0 });
-        let records = schema_name.len() + schema_encoding.len() + schema_data.len() + topic.len();
-        self.after_write(2 * RECORD_OVERHEAD + 32 + records as u64)?;
         Ok(ChannelId(id))
+    }
+
+    /// Writes the schema and channel records added since the last message, into the chunk
+    /// the next message goes to (so that every chunk holds messages and its index's time
+    /// range is that of real messages; a file whose channels never get a message has them
+    /// in a last chunk of their own, written by `finish`).
+    pub(super) fn write_pending(&mut self) -> Result<(), RecordError> {
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        let path = self.path.clone();
+        let pending = std::mem::take(&mut self.pending);
+        let writer = self.writer_mut()?;
+        let mut bytes = 0u64;
+        for p in pending {
+            match p {
+                Pending::Schema { id, name, encoding, data } => {
+                    writer
+                        .add_schema_with_id(id, &name, &encoding, &data)
+                        .map_err(|e| RecordError::from_mcap(&path, e))?;
+                    bytes += RECORD_OVERHEAD + 8 + (name.len() + encoding.len() + data.len()) as u64;
+                }
+                Pending::Channel { id, schema_id, topic, message_encoding } => {
+                    writer
+                        .add_channel_with_id(id, schema_id, &topic, &message_encoding, &BTreeMap::new())
+                        .map_err(|e| RecordError::from_mcap(&path, e))?;
+                    bytes += RECORD_OVERHEAD + 16 + (topic.len() + message_encoding.len()) as u64;
+                }
+            }
+        }
+        self.chunk_bytes += bytes;
+        Ok(())
     }
 
     /// Writes `value` as one JSON message on `channel` at simulation time `log_time_ns`.
@@ -214,6 +285,7 @@ impl Recorder {
             log_time: log_time_ns,
             publish_time: log_time_ns,
         };
+        self.write_pending()?;
         let writer = self.writer.as_mut().expect("checked by check_channel's caller");
         if let Err(e) = writer.write_to_known_channel(&header, data) {
             return Err(RecordError::from_mcap(&self.path, e));

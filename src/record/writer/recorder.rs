@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::channels::ChannelInfo;
+use super::channels::{ChannelInfo, Pending};
 use crate::record::error::RecordError;
 
 
@@ -84,7 +84,11 @@ pub struct Recorder {
     pub(super) channels: BTreeMap<u16, ChannelInfo>,
     chunk_size: u64,
     /// Uncompressed bytes in the open chunk (estimate of what `mcap` buffers).
-    chunk_bytes: u64,
+    pub(super) chunk_bytes: u64,
+    /// Schema ids by content (name, encoding, data).
+    pub(super) schema_ids: BTreeMap<(String, String, Vec<u8>), u16>,
+    /// Schema and channel records to write before the next message.
+    pub(super) pending: Vec<Pending>,
     /// Log time of the last message written, ns.
     pub(super) last_log_time: Option<u64>,
     pub(super) time_range: Option<(u64, u64)>,
@@ -135,6 +139,8 @@ impl Recorder {
             channels: BTreeMap::new(),
             chunk_size: options.chunk_size.max(1),
             chunk_bytes: 0,
+            schema_ids: BTreeMap::new(),
+            pending: Vec::new(),
             last_log_time: None,
             time_range: None,
             scratch: Vec::with_capacity(4096),
@@ -186,6 +192,9 @@ impl Recorder {
 
     fn finish_inner(&mut self) -> Result<RecordStats, RecordError> {
         let path = self.path.clone();
+        if self.writer.is_some() {
+            self.write_pending()?;
+        }
         let Some(mut writer) = self.writer.take() else {
             return Err(self.channel_error("", "the recorder is finished already"));
         };
