@@ -18,6 +18,11 @@ and exits 1 if there is any problem:
 - a log_time is earlier than the previous message's (file order is time order);
 - a JSON message is not valid JSON (NaN/Infinity included), its channel's schema is not
   a valid JSON Schema, or the message does not validate against it;
+- a JSON channel's schema would be refused by Foxglove's JSON Schema parser (which drops
+  the whole topic at load): `foxglove_schema_problems` walks it as
+  lichtblick-suite/lichtblick packages/mcap-support/src/parseJsonSchema.ts does;
+- a chunk holds no messages, or a chunk's (or its chunk index's) message_start_time /
+  message_end_time differ from the smallest / largest log_time of its messages;
 - an --expect-topic has no channel or no messages.
 Exit 2 when the file cannot be read at all.
 """
@@ -29,6 +34,8 @@ import sys
 try:
     import jsonschema
     from mcap.reader import NonSeekingReader, make_reader
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import StreamReader, breakup_chunk
 except ImportError as e:  # pragma: no cover - environment problem
     print(f"check_mcap: {e}; run scripts/install_pytools.sh and use .pytools/bin/python",
           file=sys.stderr)
@@ -39,6 +46,103 @@ MAX_PROBLEMS_PER_CHANNEL = 5
 
 def reject_constant(name):
     raise ValueError(f"non-finite number {name} (JSON has no NaN/Infinity)")
+
+
+def foxglove_schema_problems(schema):
+    """What Foxglove's parseJsonSchema would refuse (empty: accepted), walked as that parser
+    does (lichtblick-suite/lichtblick packages/mcap-support/src/parseJsonSchema.ts, commit
+    66adecb; the same rules as src/record/schema_check.rs, written independently here)."""
+    out = []
+
+    def walk_object(node, path):
+        if not isinstance(node, dict) or node.get("type") != "object":
+            got = node.get("type") if isinstance(node, dict) else node
+            out.append(f"{path or '(root)'}: needs \"type\": \"object\", got {got!r}")
+            return
+        props = node.get("properties")
+        if props is None:
+            props = {}
+        if not isinstance(props, dict):
+            out.append(f"{path or '(root)'}: properties must be an object")
+            return
+        for name, field in props.items():
+            walk_field(field, f"{path}.{name}" if path else name)
+
+    def walk_field(field, path):
+        if not isinstance(field, dict):
+            out.append(f"{path}: a field schema must be an object")
+            return
+        one_of = field.get("oneOf")
+        if isinstance(one_of, list):
+            if not all(isinstance(a, dict) and isinstance(a.get("const"), (int, float))
+                       and not isinstance(a.get("const"), bool) for a in one_of):
+                out.append(f"{path}: oneOf alternatives must have number values")
+            return
+        ty = field.get("type")
+        if ty in ("boolean", "number", "integer"):
+            return
+        if ty == "string":
+            if "contentEncoding" in field and field["contentEncoding"] != "base64":
+                out.append(f"{path}: unsupported contentEncoding {field['contentEncoding']!r}")
+            return
+        if ty == "object":
+            walk_object(field, path)
+            return
+        if ty == "array":
+            items = field.get("items")
+            if not isinstance(items, dict):
+                out.append(f"{path}: an array needs items with a type")
+                return
+            ity = items.get("type")
+            if ity in ("boolean", "number", "integer"):
+                return
+            if ity == "string":
+                if items.get("contentEncoding") is not None:
+                    out.append(f"{path}: string array items cannot have a contentEncoding")
+                return
+            if ity == "object":
+                walk_object(items, path)
+                return
+            out.append(f"{path}: unsupported type {ity!r} for array items")
+            return
+        out.append(f"{path}: unsupported type {ty!r}")
+
+    walk_object(schema, "")
+    return out
+
+
+def chunk_problems(path, summary):
+    """Every chunk holds messages and its time range is theirs: the chunk records of a linear
+    read, and the summary's chunk indexes (each chunk read again at its offset)."""
+    out = []
+
+    def check(chunk, where):
+        times = [r.log_time for r in breakup_chunk(chunk, validate_crc=True)
+                 if isinstance(r, Message)]
+        if not times:
+            out.append(f"{where}: a chunk without messages (time range "
+                       f"{chunk.message_start_time}..{chunk.message_end_time})")
+            return None
+        return min(times), max(times)
+
+    with open(path, "rb") as f:
+        for i, rec in enumerate(r for r in StreamReader(f, emit_chunks=True).records
+                                if isinstance(r, Chunk)):
+            got = check(rec, f"chunk {i}")
+            if got and got != (rec.message_start_time, rec.message_end_time):
+                out.append(f"chunk {i}: time range {rec.message_start_time}..{rec.message_end_time}"
+                           f" but its messages span {got[0]}..{got[1]}")
+    if summary is not None:
+        with open(path, "rb") as f:
+            for idx in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+                f.seek(idx.chunk_start_offset)
+                rec = next(StreamReader(f, skip_magic=True, emit_chunks=True).records)
+                where = f"chunk index at offset {idx.chunk_start_offset}"
+                got = check(rec, where) if isinstance(rec, Chunk) else None
+                if got and got != (idx.message_start_time, idx.message_end_time):
+                    out.append(f"{where}: time range {idx.message_start_time}.."
+                               f"{idx.message_end_time} but its messages span {got[0]}..{got[1]}")
+    return out
 
 
 def main():
@@ -103,6 +207,9 @@ def main():
             else:
                 try:
                     schema_doc = json.loads(schema.data, parse_constant=reject_constant)
+                    for p in foxglove_schema_problems(schema_doc):
+                        problem(f"schema `{schema.name}` would be refused by Foxglove's "
+                                f"parser (the topic is dropped): {p}")
                     cls = jsonschema.validators.validator_for(schema_doc)
                     cls.check_schema(schema_doc)
                     validators[channel.id] = cls(schema_doc)
@@ -152,6 +259,11 @@ def main():
         if indexed_counts != linear_counts:
             problems.append(f"the indexed read finds {indexed_counts} messages per channel id, "
                             f"the linear read {linear_counts}")
+
+    try:
+        problems.extend(chunk_problems(args.file, summary))
+    except Exception as e:  # a damaged chunk
+        problems.append(f"cannot read the chunks: {type(e).__name__}: {e}")
 
     for topic in args.expect_topic:
         if not any(c["topic"] == topic and c["messages"] > 0 for c in channels.values()):

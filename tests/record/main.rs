@@ -7,8 +7,11 @@
 mod common;
 
 mod background;
+mod chunks;
+mod layout;
 mod messages;
 mod inspect;
 mod python;
 mod recover;
+mod schema_check;
 mod writer;

@@ -113,3 +113,45 @@ fn python_reader_rejects_schema_violations_and_missing_topics() {
     assert!(problems[0].contains("/arms") && problems[0].contains("power"), "{problems:?}");
     assert!(problems[1].contains("/nowhere"), "{problems:?}");
 }
+
+/// A file as the recorder wrote it before: schemas and channels alone in the first chunk
+/// (time range 0..0), a schema Foxglove refuses (`status` with an `enum` and no `type`).
+fn write_old_style(path: &Path) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::Writer::with_options(file, mcap::WriteOptions::new().chunk_size(None)).unwrap();
+    let schema = serde_json::json!({"type": "object", "properties": {"status": {"enum": ["optimal", "infeasible"]}}});
+    let sid = w.add_schema("coload.Distribution", "jsonschema", &serde_json::to_vec(&schema).unwrap()).unwrap();
+    let cid = w.add_channel(sid, "/distribution", "json", &Default::default()).unwrap();
+    w.flush().unwrap();
+    for k in 0..10u64 {
+        let t = 1_000_000 * (k + 1);
+        let header = mcap::records::MessageHeader { channel_id: cid, sequence: k as u32, log_time: t, publish_time: t };
+        w.write_to_known_channel(&header, br#"{"status":"optimal"}"#).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn python_reader_flags_empty_chunks_and_schemas_foxglove_drops() {
+    let dir = test_dir("python_old_style");
+    let path = dir.join("old.mcap");
+    write_old_style(&path);
+    let out = check(&path, &["/distribution"]);
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let problems: Vec<&str> = report["problems"].as_array().unwrap().iter().map(|p| p.as_str().unwrap()).collect();
+    assert!(problems.iter().any(|p| p.contains("Foxglove") && p.contains("status")), "{problems:?}");
+    assert!(problems.iter().any(|p| p.starts_with("chunk 0: a chunk without messages")), "{problems:?}");
+    assert!(problems.iter().any(|p| p.starts_with("chunk index at offset") && p.contains("without messages")), "{problems:?}");
+    // The same messages through our recorder: one chunk, its time range 1..10 ms.
+    let good = dir.join("new.mcap");
+    let mut rec = Recorder::create(&good, RecordOptions::default()).unwrap();
+    let schema = serde_json::json!({"type": "object", "properties": {"status": {"type": "string", "enum": ["optimal", "infeasible"]}}});
+    let ch = rec.json_channel("/distribution", "coload.Distribution", &schema).unwrap();
+    for k in 0..10u64 {
+        rec.write_json(ch, 1_000_000 * (k + 1), &serde_json::json!({"status": "optimal"})).unwrap();
+    }
+    rec.finish().unwrap();
+    let out = check(&good, &["/distribution"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
