@@ -51,6 +51,20 @@ fn read(file: &Path) -> Read {
     }
     for chunk in &summary.chunk_indexes {
         assert_eq!(chunk.compression, "zstd");
+        // Every chunk holds messages and its index's time range is theirs.
+        let times: Vec<u64> = summary.stream_chunk(&bytes, chunk).unwrap().map(|m| m.unwrap().log_time).collect();
+        assert!(!times.is_empty(), "{}: chunk at {} holds no messages", file.display(), chunk.chunk_start_offset);
+        let (lo, hi) = (*times.iter().min().unwrap(), *times.iter().max().unwrap());
+        assert_eq!((chunk.message_start_time, chunk.message_end_time), (lo, hi), "chunk at {}", chunk.chunk_start_offset);
+    }
+    // Every JSON channel's schema is one Foxglove's parser accepts (else it drops the topic).
+    for ch in summary.channels.values() {
+        let schema = ch.schema.as_ref().unwrap();
+        if schema.encoding == "jsonschema" {
+            let doc: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+            let problems = coload::record::foxglove_schema_problems(&doc);
+            assert!(problems.is_empty(), "{}: schema {}: {problems:?}", ch.topic, schema.name);
+        }
     }
     r
 }
@@ -218,15 +232,10 @@ fn a_full_disk_is_reported_not_swallowed() {
     assert!(reason.contains("No space left") && reason.contains("run.mcap"), "{reason}");
 }
 
-/// Every plot path and 3D topic of `foxglove/layout.json` exists in a real recording (topic
-/// and JSON field), so the shipped layout shows data.
-#[test]
-fn the_shipped_foxglove_layout_points_at_recorded_fields() {
-    let dir = out_dir("layout");
-    let out = run_circle(&dir, 0.2);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let r = read(&dir.join("run.mcap"));
-    let layout: serde_json::Value = serde_json::from_slice(&std::fs::read(root().join("foxglove/layout.json")).unwrap()).unwrap();
+/// Every plot path and 3D topic of a layout exists in the recording `r` (topic and JSON
+/// field); the layout's tree names exactly the configured panels. Returns the references
+/// checked.
+fn check_layout(layout: &serde_json::Value, r: &Read) -> usize {
     let panels = layout["configById"].as_object().unwrap();
     let mut checked = 0;
     for (id, cfg) in panels {
@@ -246,7 +255,6 @@ fn the_shipped_foxglove_layout_points_at_recorded_fields() {
             }
         }
     }
-    // The layout's tree names only panels that are configured.
     fn leaves(v: &serde_json::Value, out: &mut Vec<String>) {
         match v {
             serde_json::Value::String(s) => out.push(s.clone()),
@@ -266,5 +274,53 @@ fn the_shipped_foxglove_layout_points_at_recorded_fields() {
     for n in &names {
         assert!(panels.contains_key(n), "layout names unknown panel {n}");
     }
-    assert!(checked >= 15, "only {checked} references checked");
+    checked
+}
+
+fn json_file(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+/// The run writes `DIR/layout.json` for its own arms, lists it in the summary's files, and
+/// it points at recorded fields; for tri_arm it is the shipped `foxglove/layout.json`.
+#[test]
+fn each_run_writes_a_foxglove_layout_for_its_arms() {
+    let dir = out_dir("layout");
+    let out = run_circle(&dir, 0.2);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read(&dir.join("run.mcap"));
+    let own = json_file(&dir.join("layout.json"));
+    assert_eq!(own, json_file(&root().join("foxglove/layout.json")), "tri_arm's layout is the shipped one");
+    assert!(check_layout(&own, &r) >= 15);
+    let summary = json_file(&dir.join("summary.json"));
+    let files: Vec<&str> = summary["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();
+    assert!(files.contains(&"layout.json") && files.contains(&"run.mcap"), "{files:?}");
+
+    // Eight arms: a3..a7 have their plots too, and each points at a recorded field.
+    let dir = out_dir("layout_ring8");
+    let out = coload()
+        .args(["run", experiment("ring8_lift").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "0.1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read(&dir.join("run.mcap"));
+    let own = json_file(&dir.join("layout.json"));
+    let power: Vec<&str> = own["configById"]["Plot!power"]["paths"].as_array().unwrap().iter().map(|p| p["value"].as_str().unwrap()).collect();
+    assert_eq!(power.len(), 16, "{power:?}");
+    for k in 0..8 {
+        assert!(power.contains(&format!("/arm/a{k}/state.power").as_str()), "a{k}: {power:?}");
+    }
+    assert!(check_layout(&own, &r) >= 16 + 9);
+}
+
+/// Every schema of `record_schemas` passes the Foxglove subset check (the run test above
+/// checks them as written in a file; this one needs no run).
+#[test]
+fn every_coload_schema_is_one_foxglove_accepts() {
+    use coload::sim::record_schemas as s;
+    for (name, schema) in [("ArmState", s::arm_state()), ("Distribution", s::distribution()), ("Object", s::object()), ("Validation", s::validation()), ("MujocoState", s::mujoco_state())] {
+        let problems = coload::record::foxglove_schema_problems(&schema);
+        assert!(problems.is_empty(), "coload.{name}: {problems:?}");
+    }
+    assert_eq!(s::distribution()["properties"]["status"]["type"], "string");
 }
