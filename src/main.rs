@@ -5,6 +5,10 @@
 //! field); 3 a valid answer that no distribution exists (`infeasible`, `singular`); 4 the
 //! solver stopped at its iteration limit. `run`: 0 `completed`, 5 `diverged`, 6 `failed`,
 //! 130 `interrupted` (Ctrl-C); the summary is written in every case.
+//!
+//! `recover`: 0 every complete chunk kept (a killed run's cut-off open chunk was never
+//! complete), 1 corrupt chunks were skipped and are listed (the rest was kept).
+//! `inspect --verify`: 0 every chunk intact and the counts agree, 1 problems found (listed).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -107,9 +111,14 @@ enum Command {
         /// Output format.
         #[arg(long, short, value_enum, default_value = "table")]
         format: Format,
+        /// Also read every chunk: check its CRC, decompress it, and check the message counts
+        /// and time ranges against the summary (exit 1 if anything is wrong).
+        #[arg(long)]
+        verify: bool,
     },
-    /// Turn the MCAP file of a killed run into a readable, indexed one holding every complete
-    /// chunk (the input is not modified).
+    /// Turn the MCAP file of a killed run (or a damaged one) into a readable, indexed one holding
+    /// every complete, intact chunk; corrupt chunks are skipped and listed (exit 1). The input is
+    /// not modified.
     Recover {
         /// The damaged MCAP file.
         input: PathBuf,
@@ -242,24 +251,25 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         #[cfg(feature = "sim")]
         Command::Run { experiment, out, duration, method, format, quiet } => run_experiment(&experiment, out, duration, method, format, quiet),
-        Command::Inspect { file, format } => {
-            let report = coload::record::inspect(&file)?;
+        Command::Inspect { file, format, verify } => {
+            let mut report = coload::record::inspect(&file)?;
+            if verify {
+                report.verification = Some(coload::record::verify(&file)?);
+            }
             match format {
                 Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
                 Format::Table => emit(&report.to_string()),
             }
-            Ok(ExitCode::SUCCESS)
+            Ok(if report.verification.as_ref().is_some_and(|v| !v.ok()) { ExitCode::from(1) } else { ExitCode::SUCCESS })
         }
         Command::Recover { input, output, format } => {
-            if input == output {
-                anyhow::bail!("{}: recover writes a new file; give an output path other than the input", output.display());
-            }
             let report = coload::record::recover(&input, &output)?;
             match format {
                 Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
                 Format::Table => emit(&report.to_string()),
             }
-            Ok(ExitCode::SUCCESS)
+            // 1: corrupt chunks were skipped (listed in the report); the rest was kept.
+            Ok(if report.dropped.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
         Command::Version => {
             println!("coload {}", env!("CARGO_PKG_VERSION"));

@@ -53,6 +53,16 @@ pub enum RecordError {
     #[error("{}: channel `{topic}`: {reason}", path.display())]
     Channel { path: PathBuf, topic: String, reason: String },
 
+    /// `recover`'s output names the input file itself (the same path, a symlink to it, a hard
+    /// link: the same device and inode).
+    #[error(
+        "{}: is the same file as the input {} (same device and inode); recover writes a new \
+         file: give an output path that is not the input, a link to it or a symlink to it",
+        output.display(),
+        input.display()
+    )]
+    SameFile { input: PathBuf, output: PathBuf },
+
     /// The file is not an MCAP file (no magic, no header) or cannot be read at all.
     #[error("{}: not a readable MCAP file: {reason}", path.display())]
     NotMcap { path: PathBuf, reason: String },

@@ -77,6 +77,10 @@ pub struct Inspection {
     pub compression: Vec<String>,
     /// Set for a file without a summary.
     pub unfinished: Option<Unfinished>,
+    /// Set by `coload inspect --verify` ([`super::verify()`]); the rest of the inspection
+    /// trusts the summary.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub verification: Option<super::verify::Verification>,
 }
 
 /// Describes the recording at `path` (see the module doc).
@@ -99,7 +103,7 @@ pub fn inspect(path: impl AsRef<Path>) -> Result<Inspection, RecordError> {
 }
 
 /// The summary section, or `None` if the file has none or its end is missing or damaged.
-fn read_summary(path: &Path) -> Result<Option<mcap::Summary>, RecordError> {
+pub(crate) fn read_summary(path: &Path) -> Result<Option<mcap::Summary>, RecordError> {
     let mut file = File::open(path).map_err(|e| RecordError::io(path, e))?;
     let len = file.metadata().map_err(|e| RecordError::io(path, e))?.len();
     let mut reader =
@@ -160,6 +164,7 @@ fn from_summary(path: &Path, summary: &mcap::Summary) -> Result<Inspection, Reco
         chunk_count: u64::from(stats.chunk_count),
         compression,
         unfinished: None,
+        verification: None,
     })
 }
 
@@ -226,6 +231,7 @@ fn from_scan(path: &Path) -> Result<Inspection, RecordError> {
         chunk_count,
         compression,
         unfinished: Some(Unfinished { readable_until: end.readable_until, stop: end.stop, advice }),
+        verification: None,
     })
 }
 
@@ -295,6 +301,10 @@ impl fmt::Display for Inspection {
             )?;
         }
         writeln!(f, "{}", "-".repeat(94))?;
-        writeln!(f, "{:<28} {:<32} {:<11} {:<9} {:>10}", "total", "", "", "", self.message_count)
+        writeln!(f, "{:<28} {:<32} {:<11} {:<9} {:>10}", "total", "", "", "", self.message_count)?;
+        if let Some(v) = &self.verification {
+            write!(f, "{v}")?;
+        }
+        Ok(())
     }
 }

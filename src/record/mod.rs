@@ -12,7 +12,10 @@
 //!   channel's schema is checked when the channel is added).
 //! - [`layout`]: the Foxglove layout of a run, one power-vs-cap plot series per arm.
 //! - [`inspect()`]: what a recording holds and whether it was finished.
-//! - [`recover()`]: repairs the file of a killed run (keeps every complete chunk).
+//! - [`verify()`]: reads and CRC-checks every chunk and checks the counts against the summary
+//!   (`coload inspect --verify`).
+//! - [`recover()`]: repairs the file of a killed run (keeps every complete chunk) or a damaged
+//!   one (skips corrupt chunks, reports what was dropped).
 //!
 //! A run records, in this order: `Recorder::create`, channels, `metadata`, then per step
 //! `write_foxglove` / `write_json` with non-decreasing times, then `finish`:
@@ -49,13 +52,15 @@ pub mod layout;
 pub mod recover;
 mod scan;
 pub mod schema_check;
+pub mod verify;
 pub mod writer;
 
 pub use error::RecordError;
 pub use inspect::{ChannelSummary, Inspection, TimeRange, Unfinished, inspect, recovered_name};
-pub use recover::{RecoveryReport, recover};
-pub use scan::StopReason;
+pub use recover::{RecoveryReport, recover, refuse_same_file};
+pub use scan::{Dropped, StopReason};
 pub use schema_check::{SchemaProblem, foxglove_schema_problems};
+pub use verify::{Verification, verify};
 pub use writer::{
     ChannelId, Compression, DEFAULT_CHUNK_SIZE, RecordOptions, RecordStats, Recorder,
 };

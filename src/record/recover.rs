@@ -3,12 +3,22 @@
 //! message of the complete chunks, and reports what it kept.
 //!
 //! How: a lenient linear read (module `scan`) walks the input record by record. A chunk is
-//! kept only once all of its bytes are present and it decompresses and passes its CRC; the
-//! read stops cleanly at the first record that is incomplete (the chunk that was open when
-//! the process died) or corrupt. Schemas, channels (with their original ids), messages
-//! (bytes, times and sequence numbers unchanged) and complete metadata records are written
-//! in input order to a new file by the `mcap` writer, which adds the summary: schemas,
-//! channels, statistics, chunk, message and metadata indexes. The input is never modified.
+//! kept only once all of its bytes are present and it decompresses and passes its CRC. A
+//! complete chunk (or other record) that is corrupt is SKIPPED and listed in
+//! [`RecoveryReport::dropped`] with its byte range and, where the message indexes after it
+//! tell, its message count and time range; the read goes on with the next record, as
+//! `mcap recover` does. The read stops cleanly at the first record that is incomplete (the
+//! chunk that was open when the process died). If the input still has a readable summary
+//! section, its schemas and channels are taken first, so chunks whose channels were
+//! defined in a dropped chunk stay readable. Schemas, channels (with their original ids),
+//! messages (bytes, times and sequence numbers unchanged) and complete metadata records are
+//! written in input order by the `mcap` writer, which adds the summary: schemas, channels,
+//! statistics, chunk, message and metadata indexes.
+//!
+//! The input is never modified: the output is written to a temporary file in the output's
+//! folder and renamed over the output path only when complete, and an output that is the
+//! input itself (same path, symlink or hard link: same device and inode) is refused before
+//! anything is opened for writing.
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -19,7 +29,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::error::RecordError;
-use super::scan::{Item, StopReason, read_header, scan};
+use super::inspect::read_summary;
+use super::scan::{Dropped, Item, StopReason, read_header, scan_with};
 use super::writer::DEFAULT_CHUNK_SIZE;
 
 /// What [`recover`] kept.
@@ -34,6 +45,12 @@ pub struct RecoveryReport {
     pub readable_until: u64,
     /// Why the read stopped there.
     pub stop: StopReason,
+    /// Complete but corrupt records (chunks) that were skipped, in file order: byte ranges,
+    /// reasons, and the messages and time range they held where known. Empty: nothing
+    /// complete was lost.
+    pub dropped: Vec<Dropped>,
+    /// Messages in the dropped records, where known (sum over `dropped`).
+    pub messages_dropped: u64,
     /// Complete chunks copied.
     pub chunks_kept: u64,
     /// Messages copied, all channels.
@@ -62,14 +79,7 @@ pub fn recover(
 ) -> Result<RecoveryReport, RecordError> {
     let input = input.as_ref();
     let output = output.as_ref();
-    if let (Ok(a), Ok(b)) = (input.canonicalize(), output.canonicalize())
-        && a == b
-    {
-        return Err(RecordError::NotMcap {
-            path: input.to_path_buf(),
-            reason: "the output must be another file than the input".to_string(),
-        });
-    }
+    refuse_same_file(input, output)?;
     // Check the input's magic before creating the output; keep its profile.
     let profile = match read_header(input)? {
         Some(h) => h.profile,
@@ -87,8 +97,58 @@ pub fn recover(
             String::new()
         }
     };
+    let known = read_summary(input)?;
 
-    let file = File::create(output).map_err(|e| RecordError::io(output, e))?;
+    let tmp = temporary_path(output);
+    let result = write_recovered(input, output, &tmp, &profile, known.as_ref());
+    match result {
+        Ok(report) => {
+            std::fs::rename(&tmp, output).map_err(|e| {
+                let _ = std::fs::remove_file(&tmp);
+                RecordError::io(output, e)
+            })?;
+            Ok(report)
+        }
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+/// Refuses an `output` that is `input` itself: the same path, or a symlink or hard link to
+/// it (compared by device and inode; nothing is opened for writing).
+///
+/// # Errors
+/// [`RecordError::SameFile`] naming both paths.
+pub fn refuse_same_file(input: &Path, output: &Path) -> Result<(), RecordError> {
+    use std::os::unix::fs::MetadataExt;
+    let same = input == output
+        || match (std::fs::metadata(input), std::fs::metadata(output)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        };
+    if same {
+        return Err(RecordError::SameFile { input: input.to_path_buf(), output: output.to_path_buf() });
+    }
+    Ok(())
+}
+
+/// `DIR/.NAME.recover-PID.tmp` next to `output`.
+fn temporary_path(output: &Path) -> PathBuf {
+    let name = output.file_name().map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    output.with_file_name(format!(".{name}.recover-{}.tmp", std::process::id()))
+}
+
+fn write_recovered(
+    input: &Path,
+    output: &Path,
+    tmp: &Path,
+    profile: &str,
+    known: Option<&mcap::Summary>,
+) -> Result<RecoveryReport, RecordError> {
+    // Errors name the output (the temporary file is an implementation detail).
+    let file = File::create(tmp).map_err(|e| RecordError::io(output, e))?;
     let options = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .compression_threads(0)
@@ -109,7 +169,7 @@ pub fn recover(
     let mut times: Option<(u64, u64)> = None;
     let out_err = |e| RecordError::from_mcap(output, e);
 
-    let end = scan(input, |item| {
+    let end = scan_with(input, known, |item| {
         match item {
             Item::Schema { id, name, encoding, data } => {
                 writer.add_schema_with_id(id, &name, &encoding, &data).map_err(out_err)?;
@@ -157,6 +217,8 @@ pub fn recover(
         input_bytes: end.file_len,
         readable_until: end.readable_until,
         stop: end.stop,
+        messages_dropped: end.dropped.iter().filter_map(|d| d.messages).sum(),
+        dropped: end.dropped,
         chunks_kept,
         messages_kept: counts.values().sum(),
         channel_message_counts: counts,
@@ -189,6 +251,19 @@ impl fmt::Display for RecoveryReport {
             "kept {} messages in {} complete chunks, last log time {last}; output {} bytes",
             self.messages_kept, self.chunks_kept, self.output_bytes
         )?;
+        if self.dropped.is_empty() {
+            writeln!(f, "dropped nothing complete")?;
+        } else {
+            writeln!(
+                f,
+                "DROPPED {} corrupt record(s) ({} messages where known); the rest was kept:",
+                self.dropped.len(),
+                self.messages_dropped
+            )?;
+            for d in &self.dropped {
+                writeln!(f, "  {}", dropped_line(d))?;
+            }
+        }
         if !self.metadata_kept.is_empty() {
             writeln!(f, "metadata kept: {}", self.metadata_kept.join(", "))?;
         }
@@ -198,4 +273,14 @@ impl fmt::Display for RecoveryReport {
         }
         Ok(())
     }
+}
+
+/// One line about a dropped record: byte range, messages and time range where known, why.
+pub(crate) fn dropped_line(d: &Dropped) -> String {
+    let msgs = d.messages.map_or_else(|| "? messages".to_string(), |n| format!("{n} messages"));
+    let time = match d.time_range_ns {
+        Some((a, b)) => format!(", log time {:.6} .. {:.6} s ({})", a as f64 * 1e-9, b as f64 * 1e-9, d.time_from.replace('_', " ")),
+        None => String::new(),
+    };
+    format!("{} at bytes {}..{}: {msgs}{time}; {}", d.record, d.offset, d.offset + d.bytes, d.reason)
 }

@@ -1,7 +1,12 @@
 //! Lenient linear read of an MCAP data section, for files that may have been cut off (a
-//! killed run): yields the records of every complete, valid chunk and top-level record in
-//! file order and stops cleanly, with the byte offset and the reason, at the first record
-//! that is incomplete or corrupt.
+//! killed run) or damaged: yields the records of every complete, valid chunk and top-level
+//! record in file order, SKIPS a complete record that is corrupt (a chunk whose CRC, header or
+//! compressed data is bad: its frame length is readable, so the next record is found) and
+//! lists it as [`Dropped`], and stops cleanly, with the byte offset and the reason, at the
+//! first record that is incomplete (the open chunk of a killed run).
+//!
+//! What a dropped chunk held is told by the message index records the writer put right
+//! after it (message count and log-time range), else by the chunk's header if it parses.
 //!
 //! Framing is read here (opcode `u8`, length `u64` LE, body, after the 8-byte magic); the
 //! bodies are parsed by `mcap::parse_record`, and chunks are decompressed and CRC-checked by
@@ -33,10 +38,12 @@ pub(crate) enum Item {
         data: Vec<u8>,
     },
     Metadata(records::Metadata),
-    /// A chunk whose records (given just before) were all read; its compression (`""` for
-    /// none).
+    /// A chunk whose records (given just before) were all read: its offset in the file,
+    /// compression (`""` for none) and the time range its header claims.
     ChunkEnd {
+        offset: u64,
         compression: String,
+        header_times: (u64, u64),
     },
 }
 
@@ -54,14 +61,36 @@ pub enum StopReason {
     Corrupt(String),
 }
 
-/// Where and why a scan stopped.
+/// Where and why a scan stopped, and what it skipped.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub(crate) struct ScanEnd {
     /// Offset of the first byte not used: the start of the record that stopped the scan (the
-    /// data-end record, or the incomplete or corrupt one), or the file length.
+    /// data-end record, or the incomplete one), or the file length.
     pub readable_until: u64,
     pub stop: StopReason,
     pub file_len: u64,
+    /// Complete but corrupt records skipped, in file order.
+    pub dropped: Vec<Dropped>,
+}
+
+/// A complete record that was skipped because it is corrupt.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Dropped {
+    /// Offset of the record's opcode byte in the file.
+    pub offset: u64,
+    /// Bytes of the record, framing included (`offset .. offset + bytes` was skipped).
+    pub bytes: u64,
+    /// `chunk`, `metadata`, ...
+    pub record: String,
+    /// What is wrong with it (CRC mismatch, decompression failure, unparsable header).
+    pub reason: String,
+    /// Messages it held, from the message index records after it; `None` if unknown.
+    pub messages: Option<u64>,
+    /// Log-time range of its messages, ns of simulation time; `None` if unknown.
+    pub time_range_ns: Option<(u64, u64)>,
+    /// Where `time_range_ns` comes from: `message_index` (exact) or `chunk_header` (as the
+    /// header claims; the header itself may be damaged); empty if unknown.
+    pub time_from: String,
 }
 
 const MAGIC_LEN: u64 = 8;
@@ -74,6 +103,20 @@ const FRAME_LEN: u64 = 9;
 /// does not start with the MCAP magic.
 pub(crate) fn scan(
     path: &Path,
+    visit: impl FnMut(Item) -> Result<(), RecordError>,
+) -> Result<ScanEnd, RecordError> {
+    scan_with(path, None, visit)
+}
+
+/// [`scan`], first handing `visit` the schemas and channels of `known` (the file's own
+/// summary section, when it has a readable one), so that chunks whose channels were
+/// defined in a dropped chunk stay readable.
+///
+/// # Errors
+/// As [`scan`].
+pub(crate) fn scan_with(
+    path: &Path,
+    known: Option<&mcap::Summary>,
     mut visit: impl FnMut(Item) -> Result<(), RecordError>,
 ) -> Result<ScanEnd, RecordError> {
     let file = File::open(path).map_err(|e| RecordError::io(path, e))?;
@@ -92,14 +135,40 @@ pub(crate) fn scan(
     let mut offset = MAGIC_LEN;
     let mut schemas: BTreeSet<u16> = BTreeSet::new();
     let mut channels: BTreeSet<u16> = BTreeSet::new();
-    let end =
-        |offset: u64, stop: StopReason| Ok(ScanEnd { readable_until: offset, stop, file_len });
+    if let Some(summary) = known {
+        let mut ids: Vec<u16> = summary.schemas.keys().copied().collect();
+        ids.sort_unstable();
+        for id in ids {
+            let sc = &summary.schemas[&id];
+            schemas.insert(id);
+            visit(Item::Schema { id, name: sc.name.clone(), encoding: sc.encoding.clone(), data: sc.data.to_vec() })?;
+        }
+        let mut ids: Vec<u16> = summary.channels.keys().copied().collect();
+        ids.sort_unstable();
+        for id in ids {
+            let c = &summary.channels[&id];
+            channels.insert(id);
+            visit(Item::Channel(records::Channel {
+                id,
+                schema_id: c.schema.as_ref().map_or(0, |sc| sc.id),
+                topic: c.topic.clone(),
+                message_encoding: c.message_encoding.clone(),
+                metadata: c.metadata.clone(),
+            }))?;
+        }
+    }
+    let mut dropped: Vec<Dropped> = Vec::new();
+    // The dropped chunk that message index records now follow.
+    let mut indexing: Option<usize> = None;
+    let end = |offset: u64, stop: StopReason, dropped: Vec<Dropped>| {
+        Ok(ScanEnd { readable_until: offset, stop, file_len, dropped })
+    };
 
     loop {
         let mut frame = [0u8; FRAME_LEN as usize];
         let got = read_full(&mut reader, &mut frame).map_err(|e| RecordError::io(path, e))?;
         if got == 0 {
-            return end(offset, StopReason::EndOfFile);
+            return end(offset, StopReason::EndOfFile, dropped);
         }
         if got < frame.len() {
             return end(
@@ -107,6 +176,7 @@ pub(crate) fn scan(
                 StopReason::Truncated(format!(
                     "the file ends {got} bytes into the record frame at offset {offset}"
                 )),
+                dropped,
             );
         }
         let opcode = frame[0];
@@ -120,10 +190,11 @@ pub(crate) fn scan(
                      remain (cut off while it was being written)",
                     op_name(opcode)
                 )),
+                dropped,
             );
         }
         if opcode == mcap::records::op::DATA_END {
-            return end(offset, StopReason::DataEnd);
+            return end(offset, StopReason::DataEnd, dropped);
         }
         let mut body = vec![0u8; len as usize];
         let got = read_full(&mut reader, &mut body).map_err(|e| RecordError::io(path, e))?;
@@ -134,34 +205,78 @@ pub(crate) fn scan(
                 StopReason::Truncated(format!(
                     "the file ends inside the record at offset {offset}"
                 )),
+                dropped,
             );
         }
-        let corrupt = |what: String| end(offset, StopReason::Corrupt(what));
+        let bytes = FRAME_LEN + len;
+        let mut drop = |record: &str, reason: String, header_times: Option<(u64, u64)>| {
+            dropped.push(Dropped {
+                offset,
+                bytes,
+                record: record.to_string(),
+                reason,
+                messages: None,
+                time_from: if header_times.is_some() { "chunk_header".into() } else { String::new() },
+                time_range_ns: header_times,
+            });
+            dropped.len() - 1
+        };
         let record = match mcap::parse_record(opcode, &body) {
             Ok(r) => r,
             Err(e) => {
-                return corrupt(format!("the {} record at offset {offset}: {e}", op_name(opcode)));
+                let name = op_name(opcode);
+                let i = drop(&name, format!("the {name} record at offset {offset}: {e}"), None);
+                indexing = (opcode == mcap::records::op::CHUNK).then_some(i);
+                offset += bytes;
+                continue;
             }
         };
         match record {
             Record::Chunk { header, .. } => {
+                indexing = None;
                 let compression = header.compression.clone();
-                let items = match chunk_items(&frame, &body, &mut schemas, &mut channels) {
-                    Ok(items) => items,
-                    Err(e) => return corrupt(format!("the chunk at offset {offset}: {e}")),
-                };
-                for item in items {
-                    visit(item)?;
+                match chunk_items(&frame, &body, &mut schemas, &mut channels) {
+                    Ok(items) => {
+                        for item in items {
+                            visit(item)?;
+                        }
+                        let header_times = (header.message_start_time, header.message_end_time);
+                        visit(Item::ChunkEnd { offset, compression, header_times })?;
+                    }
+                    Err(e) => {
+                        let times = (header.message_start_time, header.message_end_time);
+                        let i = drop("chunk", format!("the chunk at offset {offset}: {e}"), Some(times));
+                        indexing = Some(i);
+                    }
                 }
-                visit(Item::ChunkEnd { compression })?;
+            }
+            Record::MessageIndex(index) => {
+                // After a dropped chunk: what it held.
+                if let Some(d) = indexing.and_then(|i| dropped.get_mut(i)) {
+                    if d.time_from != "message_index" {
+                        d.messages = Some(0);
+                        d.time_range_ns = None;
+                        d.time_from = "message_index".into();
+                    }
+                    d.messages = Some(d.messages.unwrap_or(0) + index.records.len() as u64);
+                    for e in &index.records {
+                        d.time_range_ns = Some(match d.time_range_ns {
+                            None => (e.log_time, e.log_time),
+                            Some((a, b)) => (a.min(e.log_time), b.max(e.log_time)),
+                        });
+                    }
+                }
             }
             other => {
+                indexing = None;
                 let mut items = Vec::new();
                 if let Err(e) = push_item(other, &mut items, &mut schemas, &mut channels) {
-                    return corrupt(format!("the record at offset {offset}: {e}"));
-                }
-                for item in items {
-                    visit(item)?;
+                    let name = op_name(opcode);
+                    drop(&name, format!("the {name} record at offset {offset}: {e}"), None);
+                } else {
+                    for item in items {
+                        visit(item)?;
+                    }
                 }
             }
         }

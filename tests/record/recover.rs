@@ -191,26 +191,110 @@ fn recovers_exactly_the_complete_chunks_at_every_cut() {
     assert!(text.contains(&format!("kept {} messages", report.messages_kept)), "{text}");
 }
 
+impl Original {
+    /// Messages of every chunk but the one at `skip`, from the original's index.
+    fn messages_without(&self, skip: u64) -> (Vec<Expected>, Vec<u64>) {
+        let mut chunks: Vec<_> = self.summary.chunk_indexes.iter().collect();
+        chunks.sort_by_key(|c| c.chunk_start_offset);
+        let (mut kept, mut dropped) = (Vec::new(), Vec::new());
+        for c in chunks {
+            for m in self.summary.stream_chunk(&self.bytes, c).unwrap() {
+                let m = m.unwrap();
+                if c.chunk_start_offset == skip {
+                    dropped.push(m.log_time);
+                } else {
+                    kept.push(Expected { topic: m.channel.topic.clone(), log_time: m.log_time, data: m.data.into_owned() });
+                }
+            }
+        }
+        (kept, dropped)
+    }
+}
+
+/// Corrupts `bytes` in the original at `at` (8 bytes, as the trial), recovers, and
+/// checks that exactly the chunk at `chunk` was dropped, reported with its byte range,
+/// message count and time range, and that every other chunk's messages survive.
+fn corrupt_and_recover(dir: &std::path::Path, o: &Original, tag: &str, chunk: &mcap::records::ChunkIndex, at: u64) -> coload::record::RecoveryReport {
+    let mut bytes = o.bytes.clone();
+    for b in &mut bytes[at as usize..at as usize + 8] {
+        *b ^= 0xa5;
+    }
+    let input = dir.join(format!("{tag}.mcap"));
+    let output = dir.join(format!("{tag}.recovered.mcap"));
+    std::fs::write(&input, &bytes).unwrap();
+    let report = recover(&input, &output).unwrap();
+    assert_eq!(report.stop, StopReason::DataEnd, "{tag}: the read goes on to the end");
+    assert_eq!(report.dropped.len(), 1, "{tag}: {:?}", report.dropped);
+    let d = &report.dropped[0];
+    assert_eq!((d.offset, d.bytes, d.record.as_str()), (chunk.chunk_start_offset, chunk.chunk_length, "chunk"), "{tag}");
+    let (want, lost) = o.messages_without(chunk.chunk_start_offset);
+    assert_eq!(d.messages, Some(lost.len() as u64), "{tag}: from the message indexes");
+    assert_eq!(d.time_range_ns, Some((chunk.message_start_time, chunk.message_end_time)), "{tag}");
+    assert_eq!(d.time_from, "message_index");
+    assert_eq!(report.messages_dropped, lost.len() as u64);
+    assert_eq!(read_messages(&std::fs::read(&output).unwrap()), want, "{tag}: every other chunk's messages");
+    let text = report.to_string();
+    assert!(text.contains("DROPPED 1 corrupt") && text.contains(&format!("bytes {}..", chunk.chunk_start_offset)), "{text}");
+    report
+}
+
 #[test]
-fn a_corrupt_chunk_stops_recovery_before_it() {
+fn a_corrupt_chunk_is_skipped_and_the_rest_kept() {
     let dir = test_dir("recover_corrupt");
     let o = original(&dir);
     let mut chunks: Vec<_> = o.summary.chunk_indexes.clone();
     chunks.sort_by_key(|c| c.chunk_start_offset);
-    let bad = &chunks[chunks.len() / 2];
-    let mut bytes = o.bytes.clone();
-    // Flip a byte in the middle of the compressed data: the record is complete but its
-    // decompression or CRC fails.
-    let at = (bad.chunk_start_offset + bad.chunk_length - bad.compressed_size / 2) as usize;
-    bytes[at] ^= 0xff;
-    let input = dir.join("corrupt.mcap");
-    let output = dir.join("corrupt.recovered.mcap");
-    std::fs::write(&input, &bytes).unwrap();
-    let report = recover(&input, &output).unwrap();
-    assert!(matches!(report.stop, StopReason::Corrupt(_)), "{:?}", report.stop);
-    assert_eq!(report.readable_until, bad.chunk_start_offset);
-    let want = o.messages_before(bad.chunk_start_offset);
-    assert_eq!(read_messages(&std::fs::read(&output).unwrap()), want);
+    // Inside the compressed data of an early chunk: CRC or decompression fails.
+    let c = &chunks[2];
+    let r = corrupt_and_recover(&dir, &o, "data", c, c.chunk_start_offset + c.chunk_length - c.compressed_size / 2);
+    assert!(r.dropped[0].reason.contains("chunk at offset"), "{}", r.dropped[0].reason);
+    // Its header: the compression name's length (after the opcode, length, two times, the
+    // uncompressed size and CRC: 9 + 8 + 8 + 8 + 4 bytes in).
+    corrupt_and_recover(&dir, &o, "header", c, c.chunk_start_offset + 37);
+    // The header's times and sizes.
+    corrupt_and_recover(&dir, &o, "sizes", c, c.chunk_start_offset + 9 + 16);
+    // The first chunk, which holds the schemas and channels: the input's summary still
+    // defines them, so every later chunk survives.
+    corrupt_and_recover(&dir, &o, "first", &chunks[0], chunks[0].chunk_start_offset + chunks[0].chunk_length - 16);
+}
+
+#[test]
+fn an_output_that_is_the_input_is_refused_and_the_input_untouched() {
+    let dir = test_dir("recover_same");
+    let o = original(&dir);
+    let input = dir.join("run.mcap");
+    let hard = dir.join("hard.mcap");
+    let soft = dir.join("soft.mcap");
+    std::fs::hard_link(&input, &hard).unwrap();
+    std::os::unix::fs::symlink(&input, &soft).unwrap();
+    let dotted = dir.join(".").join("run.mcap");
+    for out in [&hard, &soft, &input, &dotted] {
+        let err = recover(&input, out).unwrap_err();
+        assert!(matches!(err, coload::record::RecordError::SameFile { .. }), "{}: {err:?}", out.display());
+        let text = err.to_string();
+        assert!(text.contains(&*out.to_string_lossy()) && text.contains(&*input.to_string_lossy()), "{text}");
+        assert!(text.contains("same file"), "{text}");
+        assert_eq!(std::fs::read(&input).unwrap(), o.bytes, "{}: the input is never modified", out.display());
+    }
+    // A symlinked input and a hard link as output: the same inode.
+    let err = recover(&soft, &hard).unwrap_err();
+    assert!(matches!(err, coload::record::RecordError::SameFile { .. }), "{err:?}");
+    // Another file is replaced whole, by rename: a hard link to it keeps the old content.
+    let other = dir.join("other.mcap");
+    std::fs::write(&other, b"old").unwrap();
+    let other_link = dir.join("other_link.mcap");
+    std::fs::hard_link(&other, &other_link).unwrap();
+    recover(&input, &other).unwrap();
+    assert_eq!(std::fs::read(&other_link).unwrap(), b"old");
+    assert_eq!(read_messages(&std::fs::read(&other).unwrap()), read_messages(&o.bytes));
+    // No temporary file is left behind.
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).filter(|n| n.contains("recover-")).collect();
+    assert!(left.is_empty(), "{left:?}");
+    // A failed recovery leaves the output alone and no temporary file.
+    let junk = dir.join("junk.mcap");
+    std::fs::write(&junk, vec![0u8; 100]).unwrap();
+    assert!(recover(&junk, &other).is_err());
+    assert_eq!(read_messages(&std::fs::read(&other).unwrap()), read_messages(&o.bytes));
 }
 
 #[test]
