@@ -169,25 +169,35 @@ fn write_recovered(
     let mut times: Option<(u64, u64)> = None;
     let out_err = |e| RecordError::from_mcap(output, e);
 
+    // Schemas and channels go into the chunk of the next message (as the recorder writes
+    // them), so that no chunk of the output is without messages.
+    let mut pending: Vec<Item> = Vec::new();
+    let flush = |writer: &mut mcap::Writer<BufWriter<File>>, pending: &mut Vec<Item>| -> Result<(), RecordError> {
+        for item in pending.drain(..) {
+            match item {
+                Item::Schema { id, name, encoding, data } => {
+                    writer.add_schema_with_id(id, &name, &encoding, &data).map_err(out_err)?;
+                }
+                Item::Channel(c) => {
+                    writer
+                        .add_channel_with_id(c.id, c.schema_id, &c.topic, &c.message_encoding, &c.metadata)
+                        .map_err(out_err)?;
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    };
     let end = scan_with(input, known, |item| {
         match item {
-            Item::Schema { id, name, encoding, data } => {
-                writer.add_schema_with_id(id, &name, &encoding, &data).map_err(out_err)?;
-            }
+            Item::Schema { .. } => pending.push(item),
             Item::Channel(c) => {
-                writer
-                    .add_channel_with_id(
-                        c.id,
-                        c.schema_id,
-                        &c.topic,
-                        &c.message_encoding,
-                        &c.metadata,
-                    )
-                    .map_err(out_err)?;
                 counts.entry(c.topic.clone()).or_insert(0);
-                topics.insert(c.id, c.topic);
+                topics.insert(c.id, c.topic.clone());
+                pending.push(Item::Channel(c));
             }
             Item::Message { header, data } => {
+                flush(&mut writer, &mut pending)?;
                 writer.write_to_known_channel(&header, &data).map_err(out_err)?;
                 if let Some(topic) = topics.get(&header.channel_id) {
                     *counts.entry(topic.clone()).or_insert(0) += 1;
@@ -206,6 +216,7 @@ fn write_recovered(
         Ok(())
     })?;
 
+    flush(&mut writer, &mut pending)?;
     writer.finish().map_err(out_err)?;
     let file =
         writer.into_inner().into_inner().map_err(|e| RecordError::io(output, e.into_error()))?;

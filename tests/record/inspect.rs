@@ -116,3 +116,40 @@ fn unfinished_file_is_scanned_and_says_how_to_recover() {
     std::fs::write(&junk, b"not an mcap").unwrap();
     assert!(inspect(&junk).unwrap_err().to_string().contains("MCAP"));
 }
+
+#[test]
+fn verify_reads_every_chunk_and_lists_what_is_wrong() {
+    use coload::record::verify;
+    let dir = test_dir("inspect_verify");
+    let path = dir.join("run.mcap");
+    write_sample(&path, 400, RecordOptions { chunk_size: 6 * 1024, ..Default::default() });
+    let good = verify(&path).unwrap();
+    assert!(good.ok(), "{:?}", good.problems);
+    assert_eq!(good.messages_read.values().sum::<u64>(), 400 + 400 + 40);
+    assert!(good.chunks_ok >= 10);
+    // A flipped byte inside the third chunk's compressed data.
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let mut chunks = summary.chunk_indexes.clone();
+    chunks.sort_by_key(|c| c.chunk_start_offset);
+    let c = &chunks[2];
+    let mut bad = bytes.clone();
+    bad[(c.chunk_start_offset + c.chunk_length - c.compressed_size / 2) as usize] ^= 0xff;
+    let broken = dir.join("broken.mcap");
+    std::fs::write(&broken, &bad).unwrap();
+    let v = verify(&broken).unwrap();
+    assert!(!v.ok());
+    assert_eq!(v.bad_chunks.len(), 1);
+    assert_eq!(v.bad_chunks[0].offset, c.chunk_start_offset);
+    assert_eq!(v.chunks_ok, good.chunks_ok - 1);
+    // The summary (trusted by plain inspect) still counts them: verify says they differ.
+    assert!(v.problems.iter().any(|p| p.starts_with("corrupt chunk at bytes")), "{:?}", v.problems);
+    assert!(v.problems.iter().any(|p| p.contains("the statistics count")), "{:?}", v.problems);
+    let text = v.to_string();
+    assert!(text.contains("1 corrupt") && text.contains("PROBLEM"), "{text}");
+    // A cut-off file: not finished.
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let v = verify(&cut).unwrap();
+    assert!(v.problems.iter().any(|p| p.contains("not finished")), "{:?}", v.problems);
+}

@@ -324,3 +324,78 @@ fn every_coload_schema_is_one_foxglove_accepts() {
     }
     assert_eq!(s::distribution()["properties"]["status"]["type"], "string");
 }
+
+/// Messages per topic of a `check_mcap.py` report.
+fn py_counts(report: &serde_json::Value) -> BTreeMap<String, u64> {
+    report["channels"].as_array().unwrap().iter().map(|c| (c["topic"].as_str().unwrap().to_owned(), c["messages"].as_u64().unwrap())).collect()
+}
+
+/// A real run's file with 8 bytes corrupted in an early chunk's compressed data, and
+/// separately in its header: `inspect --verify` finds it (exit 1); `recover` skips just that
+/// chunk, reports it (exit 1), and Python's reader finds every other chunk's messages in the
+/// output.
+#[test]
+fn a_corrupt_chunk_of_a_real_run_is_found_and_skipped() {
+    let dir = out_dir("corrupt");
+    let out = run_circle(&dir, 3.0);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let file = dir.join("run.mcap");
+    let good = std::fs::read(&file).unwrap();
+    let verify = coload().args(["inspect", file.to_str().unwrap(), "--verify"]).output().unwrap();
+    assert_eq!(verify.status.code(), Some(0), "{}", String::from_utf8_lossy(&verify.stdout));
+    assert!(String::from_utf8_lossy(&verify.stdout).contains("OK: every chunk intact"));
+    let all = py_counts(&python_check(&file));
+
+    let summary = mcap::Summary::read(&good).unwrap().unwrap();
+    let mut chunks = summary.chunk_indexes.clone();
+    chunks.sort_by_key(|c| c.chunk_start_offset);
+    assert!(chunks.len() >= 6, "{} chunks", chunks.len());
+    let bad = &chunks[1];
+    let mut lost: BTreeMap<String, u64> = BTreeMap::new();
+    for m in summary.stream_chunk(&good, bad).unwrap() {
+        *lost.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
+    }
+    let lost_total: u64 = lost.values().sum();
+    for (tag, at) in [("data", bad.chunk_start_offset + bad.chunk_length - bad.compressed_size / 2), ("header", bad.chunk_start_offset + 9 + 16)] {
+        let mut bytes = good.clone();
+        for b in &mut bytes[at as usize..at as usize + 8] {
+            *b ^= 0x5a;
+        }
+        let broken = dir.join(format!("{tag}.mcap"));
+        std::fs::write(&broken, &bytes).unwrap();
+        let v = coload().args(["inspect", broken.to_str().unwrap(), "--verify", "--format", "json"]).output().unwrap();
+        assert_eq!(v.status.code(), Some(1), "{tag}: {}", String::from_utf8_lossy(&v.stdout));
+        let v: serde_json::Value = serde_json::from_slice(&v.stdout).unwrap();
+        let badc = v["verification"]["bad_chunks"].as_array().unwrap();
+        assert_eq!(badc.len(), 1, "{tag}: {v}");
+        assert_eq!(badc[0]["offset"].as_u64(), Some(bad.chunk_start_offset), "{tag}");
+        assert_eq!(badc[0]["messages"].as_u64(), Some(lost_total), "{tag}");
+
+        let fixed = dir.join(format!("{tag}.recovered.mcap"));
+        let r = coload().args(["recover", broken.to_str().unwrap(), fixed.to_str().unwrap(), "--format", "json"]).output().unwrap();
+        assert_eq!(r.status.code(), Some(1), "{tag}: dropped data: {}", String::from_utf8_lossy(&r.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        assert_eq!(report["messages_dropped"].as_u64(), Some(lost_total), "{report}");
+        assert_eq!(report["dropped"][0]["time_range_ns"], serde_json::json!([bad.message_start_time, bad.message_end_time]), "{report}");
+        let py = python_check(&fixed);
+        let kept = py_counts(&py);
+        for (topic, n) in &all {
+            assert_eq!(kept.get(topic).copied().unwrap_or(0) + lost.get(topic).copied().unwrap_or(0), *n, "{tag}: {topic}");
+        }
+        assert_eq!(py["message_count"].as_u64().unwrap() + lost_total, all.values().sum::<u64>());
+    }
+    // A wrong time in a chunk header (its data intact): `--verify` says so; `recover` keeps
+    // every message (nothing dropped, exit 0) and writes true indexes.
+    let mut bytes = good.clone();
+    let at = (bad.chunk_start_offset + 9 + 8) as usize;
+    bytes[at..at + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+    let broken = dir.join("time.mcap");
+    std::fs::write(&broken, &bytes).unwrap();
+    let v = coload().args(["inspect", broken.to_str().unwrap(), "--verify"]).output().unwrap();
+    assert_eq!(v.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&v.stdout).contains("header's time range"), "{}", String::from_utf8_lossy(&v.stdout));
+    let fixed = dir.join("time.recovered.mcap");
+    let r = coload().args(["recover", broken.to_str().unwrap(), fixed.to_str().unwrap()]).output().unwrap();
+    assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stdout));
+    assert_eq!(py_counts(&python_check(&fixed)), all);
+}
