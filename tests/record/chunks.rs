@@ -8,9 +8,12 @@ use crate::common;
 use coload::record::{RecordOptions, Recorder};
 use common::*;
 
-/// Per chunk index, in file order: (index start, index end, min and max log time of the
-/// chunk's messages, message count).
-fn chunk_ranges(bytes: &[u8]) -> Vec<(u64, u64, Option<(u64, u64)>, usize)> {
+/// One chunk index: its start and end time, the min and max log time of the chunk's
+/// messages, and their count.
+type ChunkRange = (u64, u64, Option<(u64, u64)>, usize);
+
+/// Per chunk index, in file order.
+fn chunk_ranges(bytes: &[u8]) -> Vec<ChunkRange> {
     let summary = mcap::Summary::read(bytes).unwrap().expect("summary");
     let mut idx = summary.chunk_indexes.clone();
     idx.sort_by_key(|c| c.chunk_start_offset);
