@@ -51,6 +51,20 @@ fn read(file: &Path) -> Read {
     }
     for chunk in &summary.chunk_indexes {
         assert_eq!(chunk.compression, "zstd");
+        // Every chunk holds messages and its index's time range is theirs.
+        let times: Vec<u64> = summary.stream_chunk(&bytes, chunk).unwrap().map(|m| m.unwrap().log_time).collect();
+        assert!(!times.is_empty(), "{}: chunk at {} holds no messages", file.display(), chunk.chunk_start_offset);
+        let (lo, hi) = (*times.iter().min().unwrap(), *times.iter().max().unwrap());
+        assert_eq!((chunk.message_start_time, chunk.message_end_time), (lo, hi), "chunk at {}", chunk.chunk_start_offset);
+    }
+    // Every JSON channel's schema is one Foxglove's parser accepts (else it drops the topic).
+    for ch in summary.channels.values() {
+        let schema = ch.schema.as_ref().unwrap();
+        if schema.encoding == "jsonschema" {
+            let doc: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+            let problems = coload::record::foxglove_schema_problems(&doc);
+            assert!(problems.is_empty(), "{}: schema {}: {problems:?}", ch.topic, schema.name);
+        }
     }
     r
 }
@@ -218,15 +232,10 @@ fn a_full_disk_is_reported_not_swallowed() {
     assert!(reason.contains("No space left") && reason.contains("run.mcap"), "{reason}");
 }
 
-/// Every plot path and 3D topic of `foxglove/layout.json` exists in a real recording (topic
-/// and JSON field), so the shipped layout shows data.
-#[test]
-fn the_shipped_foxglove_layout_points_at_recorded_fields() {
-    let dir = out_dir("layout");
-    let out = run_circle(&dir, 0.2);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let r = read(&dir.join("run.mcap"));
-    let layout: serde_json::Value = serde_json::from_slice(&std::fs::read(root().join("foxglove/layout.json")).unwrap()).unwrap();
+/// Every plot path and 3D topic of a layout exists in the recording `r` (topic and JSON
+/// field); the layout's tree names exactly the configured panels. Returns the references
+/// checked.
+fn check_layout(layout: &serde_json::Value, r: &Read) -> usize {
     let panels = layout["configById"].as_object().unwrap();
     let mut checked = 0;
     for (id, cfg) in panels {
@@ -246,7 +255,6 @@ fn the_shipped_foxglove_layout_points_at_recorded_fields() {
             }
         }
     }
-    // The layout's tree names only panels that are configured.
     fn leaves(v: &serde_json::Value, out: &mut Vec<String>) {
         match v {
             serde_json::Value::String(s) => out.push(s.clone()),
@@ -266,5 +274,128 @@ fn the_shipped_foxglove_layout_points_at_recorded_fields() {
     for n in &names {
         assert!(panels.contains_key(n), "layout names unknown panel {n}");
     }
-    assert!(checked >= 15, "only {checked} references checked");
+    checked
+}
+
+fn json_file(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
+}
+
+/// The run writes `DIR/layout.json` for its own arms, lists it in the summary's files, and
+/// it points at recorded fields; for tri_arm it is the shipped `foxglove/layout.json`.
+#[test]
+fn each_run_writes_a_foxglove_layout_for_its_arms() {
+    let dir = out_dir("layout");
+    let out = run_circle(&dir, 0.2);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read(&dir.join("run.mcap"));
+    let own = json_file(&dir.join("layout.json"));
+    assert_eq!(own, json_file(&root().join("foxglove/layout.json")), "tri_arm's layout is the shipped one");
+    assert!(check_layout(&own, &r) >= 15);
+    let summary = json_file(&dir.join("summary.json"));
+    let files: Vec<&str> = summary["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();
+    assert!(files.contains(&"layout.json") && files.contains(&"run.mcap"), "{files:?}");
+
+    // Eight arms: a3..a7 have their plots too, and each points at a recorded field.
+    let dir = out_dir("layout_ring8");
+    let out = coload()
+        .args(["run", experiment("ring8_lift").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "0.1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read(&dir.join("run.mcap"));
+    let own = json_file(&dir.join("layout.json"));
+    let power: Vec<&str> = own["configById"]["Plot!power"]["paths"].as_array().unwrap().iter().map(|p| p["value"].as_str().unwrap()).collect();
+    assert_eq!(power.len(), 16, "{power:?}");
+    for k in 0..8 {
+        assert!(power.contains(&format!("/arm/a{k}/state.power").as_str()), "a{k}: {power:?}");
+    }
+    assert!(check_layout(&own, &r) >= 16 + 9);
+}
+
+/// Every schema of `record_schemas` passes the Foxglove subset check (the run test above
+/// checks them as written in a file; this one needs no run).
+#[test]
+fn every_coload_schema_is_one_foxglove_accepts() {
+    use coload::sim::record_schemas as s;
+    for (name, schema) in [("ArmState", s::arm_state()), ("Distribution", s::distribution()), ("Object", s::object()), ("Validation", s::validation()), ("MujocoState", s::mujoco_state())] {
+        let problems = coload::record::foxglove_schema_problems(&schema);
+        assert!(problems.is_empty(), "coload.{name}: {problems:?}");
+    }
+    assert_eq!(s::distribution()["properties"]["status"]["type"], "string");
+}
+
+/// Messages per topic of a `check_mcap.py` report.
+fn py_counts(report: &serde_json::Value) -> BTreeMap<String, u64> {
+    report["channels"].as_array().unwrap().iter().map(|c| (c["topic"].as_str().unwrap().to_owned(), c["messages"].as_u64().unwrap())).collect()
+}
+
+/// A real run's file with 8 bytes corrupted in an early chunk's compressed data, and
+/// separately in its header: `inspect --verify` finds it (exit 1); `recover` skips just that
+/// chunk, reports it (exit 1), and Python's reader finds every other chunk's messages in the
+/// output.
+#[test]
+fn a_corrupt_chunk_of_a_real_run_is_found_and_skipped() {
+    let dir = out_dir("corrupt");
+    let out = run_circle(&dir, 3.0);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let file = dir.join("run.mcap");
+    let good = std::fs::read(&file).unwrap();
+    let verify = coload().args(["inspect", file.to_str().unwrap(), "--verify"]).output().unwrap();
+    assert_eq!(verify.status.code(), Some(0), "{}", String::from_utf8_lossy(&verify.stdout));
+    assert!(String::from_utf8_lossy(&verify.stdout).contains("OK: every chunk intact"));
+    let all = py_counts(&python_check(&file));
+
+    let summary = mcap::Summary::read(&good).unwrap().unwrap();
+    let mut chunks = summary.chunk_indexes.clone();
+    chunks.sort_by_key(|c| c.chunk_start_offset);
+    assert!(chunks.len() >= 6, "{} chunks", chunks.len());
+    let bad = &chunks[1];
+    let mut lost: BTreeMap<String, u64> = BTreeMap::new();
+    for m in summary.stream_chunk(&good, bad).unwrap() {
+        *lost.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
+    }
+    let lost_total: u64 = lost.values().sum();
+    for (tag, at) in [("data", bad.chunk_start_offset + bad.chunk_length - bad.compressed_size / 2), ("header", bad.chunk_start_offset + 9 + 16)] {
+        let mut bytes = good.clone();
+        for b in &mut bytes[at as usize..at as usize + 8] {
+            *b ^= 0x5a;
+        }
+        let broken = dir.join(format!("{tag}.mcap"));
+        std::fs::write(&broken, &bytes).unwrap();
+        let v = coload().args(["inspect", broken.to_str().unwrap(), "--verify", "--format", "json"]).output().unwrap();
+        assert_eq!(v.status.code(), Some(1), "{tag}: {}", String::from_utf8_lossy(&v.stdout));
+        let v: serde_json::Value = serde_json::from_slice(&v.stdout).unwrap();
+        let badc = v["verification"]["bad_chunks"].as_array().unwrap();
+        assert_eq!(badc.len(), 1, "{tag}: {v}");
+        assert_eq!(badc[0]["offset"].as_u64(), Some(bad.chunk_start_offset), "{tag}");
+        assert_eq!(badc[0]["messages"].as_u64(), Some(lost_total), "{tag}");
+
+        let fixed = dir.join(format!("{tag}.recovered.mcap"));
+        let r = coload().args(["recover", broken.to_str().unwrap(), fixed.to_str().unwrap(), "--format", "json"]).output().unwrap();
+        assert_eq!(r.status.code(), Some(1), "{tag}: dropped data: {}", String::from_utf8_lossy(&r.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        assert_eq!(report["messages_dropped"].as_u64(), Some(lost_total), "{report}");
+        assert_eq!(report["dropped"][0]["time_range_ns"], serde_json::json!([bad.message_start_time, bad.message_end_time]), "{report}");
+        let py = python_check(&fixed);
+        let kept = py_counts(&py);
+        for (topic, n) in &all {
+            assert_eq!(kept.get(topic).copied().unwrap_or(0) + lost.get(topic).copied().unwrap_or(0), *n, "{tag}: {topic}");
+        }
+        assert_eq!(py["message_count"].as_u64().unwrap() + lost_total, all.values().sum::<u64>());
+    }
+    // A wrong time in a chunk header (its data intact): `--verify` says so; `recover` keeps
+    // every message (nothing dropped, exit 0) and writes true indexes.
+    let mut bytes = good.clone();
+    let at = (bad.chunk_start_offset + 9 + 8) as usize;
+    bytes[at..at + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+    let broken = dir.join("time.mcap");
+    std::fs::write(&broken, &bytes).unwrap();
+    let v = coload().args(["inspect", broken.to_str().unwrap(), "--verify"]).output().unwrap();
+    assert_eq!(v.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&v.stdout).contains("header's time range"), "{}", String::from_utf8_lossy(&v.stdout));
+    let fixed = dir.join("time.recovered.mcap");
+    let r = coload().args(["recover", broken.to_str().unwrap(), fixed.to_str().unwrap()]).output().unwrap();
+    assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stdout));
+    assert_eq!(py_counts(&python_check(&fixed)), all);
 }
