@@ -166,6 +166,8 @@ pub struct RunSummary {
     pub name: String,
     pub experiment: String,
     pub scene: String,
+    /// SHA-256 of the scene as MuJoCo compiled it (every file it read).
+    pub scene_sha256: String,
     pub status: RunStatus,
     /// Why the run stopped early; absent when it completed.
     #[serde(skip_serializing_if = "Option::is_none")]

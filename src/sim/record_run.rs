@@ -36,7 +36,6 @@ use foxglove::schemas::{FrameTransforms, SceneEntity, SceneUpdate};
 use mujoco_rs::mujoco_c::_mjtGeomBase as mjtGeomBase;
 use mujoco_rs::prelude::*;
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen};
-use sha2::{Digest, Sha256};
 
 use super::record_schemas as schemas;
 use super::run::{Observer, ObserverError, Tick};
@@ -254,13 +253,6 @@ fn scene_geoms(model: &MjModel) -> Vec<fx::BodyGeoms> {
     out
 }
 
-fn sha256_hex(path: &Path) -> String {
-    match std::fs::read(path) {
-        Ok(bytes) => Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect(),
-        Err(e) => format!("unreadable: {e}"),
-    }
-}
-
 /// One arm's inputs of `/viz/*` (see the module docs).
 struct VizArm {
     /// `A_k` padded to 6 x 6.
@@ -352,7 +344,7 @@ impl Observer for McapObserver {
         meta.insert("experiment_file".into(), exp.file.display().to_string());
         meta.insert("experiment".into(), exp.text.clone());
         meta.insert("scene_file".into(), plan.scene.file.clone());
-        meta.insert("scene_sha256".into(), sha256_hex(Path::new(&plan.scene.file)));
+        meta.insert("scene_sha256".into(), plan.scene.sha256().to_owned());
         meta.insert("coload_version".into(), env!("CARGO_PKG_VERSION").into());
         meta.insert("mujoco_version".into(), super::version::mujoco_version());
         meta.insert("seed".into(), exp.spec.seed.to_string());

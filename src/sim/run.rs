@@ -150,6 +150,8 @@ pub(crate) struct Stop {
     step: usize,
     /// Whether it stopped in the settle phase.
     settling: bool,
+    /// Whether the recording failed (the observer cannot be finished properly then).
+    recording: bool,
 }
 
 /// Run a planned experiment.
@@ -229,7 +231,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         }
         let sig = opts.stop.as_ref().map_or(0, |f| f.load(Ordering::Relaxed));
         if sig != 0 {
-            stop = Some(Stop { status: RunStatus::Interrupted, reason: format!("interrupted by {}", signal_name(sig)), step, settling: false });
+            stop = Some(Stop { status: RunStatus::Interrupted, reason: format!("interrupted by {}", signal_name(sig)), step, settling: false, recording: false });
             break;
         }
         if let Err(why) = s.step(Phase::Run(step), observer.as_deref_mut()) {
@@ -246,10 +248,13 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         p(s.steps_done, plan.steps);
     }
     let wall_s = wall.elapsed().as_secs_f64();
+    let recording_failed = stop.as_ref().is_some_and(|s| s.recording);
     let mut summary = finish::summarise(&s, stop, wall_s, weld_tc);
     if let Some(obs) = observer {
         match obs.finish(&summary) {
             Ok(files) => summary.files.extend(files),
+            // The reason already says where the recording stopped; closing it cannot do more.
+            Err(_) if recording_failed => {}
             Err(e) => {
                 let full = is_disk_full(&*e);
                 summary.status = if full { RunStatus::DiskFull } else { RunStatus::Failed };

@@ -19,6 +19,7 @@ use mujoco_rs::wrappers::mj_model::traits::ModelType;
 use super::bridge::{self, TaskSpace};
 
 mod keyframe;
+pub mod size;
 pub use keyframe::{WELD_TOLERANCE_M, WELD_TOLERANCE_ROT, condition_number};
 
 /// Default limit on the condition number of an arm's task Jacobian at the `grasp` keyframe
@@ -161,6 +162,9 @@ pub struct Scene {
     pub file: String,
     model: MjModel,
     layout: Layout,
+    /// SHA-256 of the model as MuJoCo compiled it ([`size::compiled_sha256`]), before any
+    /// experiment setting (the timestep) is applied.
+    sha256: String,
 }
 
 /// The name of object `id` of type `ty`, or `#id` when it has none.
@@ -202,6 +206,7 @@ impl Scene {
             Some(s) if s.contains('\0') => return Err(unreadable("the path contains a NUL byte".into())),
             Some(_) => {}
         }
+        size::check(&path)?;
         let model = MjModel::from_xml(&path).map_err(|e| SceneError::Parse { file: file.clone(), message: e.to_string() })?;
         Self::from_model(model, file, max_condition)
     }
@@ -211,6 +216,15 @@ impl Scene {
     /// # Errors
     /// See [`Scene::load`].
     pub fn from_xml(xml: &str, label: &str, max_condition: f64) -> Result<Scene, SceneError> {
+        let n = size::count_bodies(xml);
+        if n > size::MAX_BODIES {
+            return Err(SceneError::Invalid {
+                file: label.to_owned(),
+                element: "worldbody",
+                name: "body".into(),
+                reason: format!("the scene has {n} bodies, more than the {} coload accepts", size::MAX_BODIES),
+            });
+        }
         let model = MjModel::from_xml_string(xml)
             .map_err(|e| SceneError::Parse { file: label.to_owned(), message: e.to_string() })?;
         Self::from_model(model, label.to_owned(), max_condition)
@@ -222,9 +236,15 @@ impl Scene {
     /// See [`Scene::load`].
     pub fn from_model(model: MjModel, file: String, max_condition: f64) -> Result<Scene, SceneError> {
         let layout = resolve(&model, &file)?;
-        let scene = Scene { file, model, layout };
+        let sha256 = size::compiled_sha256(&model);
+        let scene = Scene { file, model, layout, sha256 };
         keyframe::check(&scene, max_condition)?;
         Ok(scene)
+    }
+
+    /// SHA-256 (hex) of the scene as MuJoCo compiled it from every file it read.
+    pub fn sha256(&self) -> &str {
+        &self.sha256
     }
 
     /// The compiled model (equality constraints enabled).

@@ -35,8 +35,8 @@ pub fn is_disk_full(e: &(dyn Error + 'static)) -> bool {
 /// The stop of a recording error at step `step`: `disk_full` when the disk is full.
 pub(super) fn recording_stop(e: &(dyn Error + 'static), step: usize, context: String) -> Stop {
     let status = if is_disk_full(e) { RunStatus::DiskFull } else { RunStatus::Failed };
-    let tail = if status == RunStatus::DiskFull { "; the disk is full: the recording ends at the last complete chunk (see `coload inspect`)" } else { "" };
-    Stop { status, reason: format!("{context}: {e}{tail}"), step, settling: false }
+    let tail = if status == RunStatus::DiskFull { "; the disk is full: the recording holds the chunks written before this and no index (free some space, then `coload recover` makes it whole)" } else { "" };
+    Stop { status, reason: format!("{context}: {e}{tail}"), step, settling: false, recording: true }
 }
 
 /// The note on `model_agreement` when it is not measured.
@@ -62,6 +62,7 @@ pub(super) fn summarise(s: &Stepper<'_>, stop: Option<Stop>, wall_s: f64, weld_t
         name: spec.name.clone(),
         experiment: plan.experiment.file.display().to_string(),
         scene: plan.scene.file.clone(),
+        scene_sha256: plan.scene.sha256().to_owned(),
         status,
         reason,
         stopped_at_s: stopped_at,

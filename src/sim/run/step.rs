@@ -66,7 +66,7 @@ impl Stepper<'_> {
             Phase::Settle => (true, 0),
             Phase::Run(i) => (false, i),
         };
-        let stop = |status: RunStatus, reason: String| Stop { status, reason, step, settling };
+        let stop = |status: RunStatus, reason: String| Stop { status, reason, step, settling, recording: false };
         data.step1();
         let t = data.time();
         let at = if settling { "while settling".to_owned() } else { format!("at t = {} s", crate::report::summary::steps_to_time(step, plan.dt)) };

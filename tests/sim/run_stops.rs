@@ -1,0 +1,133 @@
+//! How `coload run` ends when the world intervenes (issue 9, part 4): SIGTERM and SIGHUP are
+//! handled like Ctrl-C (summary and finished MCAP, exit 128 + the signal); two runs into one
+//! folder are refused while the first holds it; a disk that fills up mid-run gives status
+//! `disk_full` and exit 8, prints the figures anyway, names the recording's failure and when,
+//! and leaves an earlier `summary.json` whole (the summary is written atomically).
+#![cfg(feature = "sim")]
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::common::{coload, experiment, out_dir, python_check};
+
+fn wait_for_size(file: &Path, bytes: u64, limit: Duration) {
+    let t0 = Instant::now();
+    while std::fs::metadata(file).map_or(0, |m| m.len()) < bytes {
+        assert!(t0.elapsed() < limit, "{} did not reach {bytes} bytes", file.display());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn spawn_long_run(dir: &Path) -> std::process::Child {
+    coload()
+        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "600"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn signal_finishes_the_run(sig: &str, code: i32, name: &str) {
+    let dir = out_dir(&format!("sig{sig}"));
+    let file = dir.join("run.mcap");
+    let child = spawn_long_run(&dir);
+    wait_for_size(&file, 300_000, Duration::from_secs(120));
+    assert!(Command::new("kill").args([&format!("-{sig}"), &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(code), "SIG{sig}: {}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted");
+    assert!(summary["reason"].as_str().unwrap().contains(name), "{}", summary["reason"]);
+    let py = python_check(&file);
+    assert_eq!(py["has_summary"], true, "the recording is finished");
+}
+
+#[test]
+fn sigterm_finishes_the_run_like_ctrl_c() {
+    signal_finishes_the_run("TERM", 143, "SIGTERM");
+}
+
+#[test]
+fn sighup_finishes_the_run_like_ctrl_c() {
+    signal_finishes_the_run("HUP", 129, "SIGHUP");
+}
+
+#[test]
+fn a_second_run_into_a_folder_in_use_is_refused() {
+    let dir = out_dir("busy");
+    let file = dir.join("run.mcap");
+    let mut first = spawn_long_run(&dir);
+    wait_for_size(&file, 100_000, Duration::from_secs(120));
+    let out = coload()
+        .args(["run", experiment("tri_arm_capped").to_str().unwrap(), "--quiet", "--duration", "0.1", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let size_after = std::fs::metadata(&file).unwrap().len();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stdout));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("another coload run") && err.contains(&format!("process {}", first.id())) && err.contains("--out"), "{err}");
+    // The first run's recording is intact and still growing: the second touched nothing.
+    wait_for_size(&file, size_after + 50_000, Duration::from_secs(120));
+    first.kill().unwrap();
+    let _ = first.wait();
+    // Once the first has ended, the folder can be used again.
+    let out = coload()
+        .args(["run", experiment("tri_arm_capped").to_str().unwrap(), "--quiet", "--duration", "0.05", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// `unshare -rm` (util-linux): a private mount namespace in which a small tmpfs can be mounted
+/// without privileges. `None` when this machine does not allow it.
+fn unshare_works() -> Option<()> {
+    let ok = Command::new("unshare").args(["-rm", "sh", "-c", "d=$(mktemp -d) && mount -t tmpfs -o size=64k none $d"]).status().ok()?.success();
+    ok.then_some(())
+}
+
+#[test]
+fn a_disk_that_fills_up_mid_run_is_disk_full_with_the_figures_printed() {
+    if unshare_works().is_none() {
+        eprintln!("SKIPPED a_disk_that_fills_up_mid_run: `unshare -rm` with a tmpfs mount is not allowed on this machine");
+        return;
+    }
+    let dir = out_dir("tmpfs");
+    let mnt = dir.join("mnt");
+    std::fs::create_dir_all(&mnt).unwrap();
+    // Inside a 1 MiB tmpfs: a short run that fits (its summary is the "earlier good one"),
+    // then a 20 s run (about 7 MB of MCAP) into the same folder; the results are copied out
+    // before the namespace (and its tmpfs) goes away.
+    let bin = env!("CARGO_BIN_EXE_coload");
+    let circle = experiment("tri_arm_circle");
+    let script = format!(
+        "set -e; mount -t tmpfs -o size=1m none {m}; \
+         {bin} run {c} --quiet --duration 0.05 --out {m}/run > /dev/null; cp {m}/run/summary.json {d}/before.json; \
+         set +e; {bin} run {c} --quiet --duration 20 --format json --out {m}/run > {d}/stdout.json 2> {d}/stderr.txt; echo $? > {d}/code; \
+         cp {m}/run/summary.json {d}/after.json; {bin} inspect {m}/run/run.mcap --format json > {d}/inspect.json",
+        m = mnt.display(),
+        d = dir.display(),
+        c = circle.display()
+    );
+    let st = Command::new("unshare").args(["-rm", "sh", "-c", &script]).status().unwrap();
+    assert!(st.success(), "the script failed");
+    let code = std::fs::read_to_string(dir.join("code")).unwrap();
+    let stderr = std::fs::read_to_string(dir.join("stderr.txt")).unwrap();
+    assert_eq!(code.trim(), "8", "exit code of a full disk; stderr: {stderr}");
+    // The figures are printed whatever happened to the files.
+    let printed: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("stdout.json")).unwrap()).expect("the summary is printed as JSON");
+    assert_eq!(printed["status"], "disk_full");
+    let reason = printed["reason"].as_str().unwrap();
+    assert!(reason.contains("No space left") && reason.contains("recording failed at t = ") && reason.contains("disk is full"), "{reason}");
+    assert!(printed["steps"].as_u64().unwrap() > 0 && printed["tracking"].is_object());
+    // summary.json is whole: the new one if it fitted, else the earlier one untouched.
+    let after: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("after.json")).unwrap()).expect("summary.json is valid JSON");
+    let before: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("before.json")).unwrap()).unwrap();
+    assert!(after == before || after["status"] == "disk_full", "{after}");
+    if after == before {
+        assert!(stderr.contains("cannot write the summary"), "{stderr}");
+    }
+    // The recording up to the failure is readable.
+    let ins: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("inspect.json")).unwrap()).unwrap_or(serde_json::Value::Null);
+    assert!(ins.is_object(), "inspect read the cut recording");
+}
