@@ -25,7 +25,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use coload::experiment::Experiment;
-use coload::sim::record_run::McapObserver;
+use coload::sim::run::McapObserver;
 use coload::sim::run::{Observer, RunOptions, run};
 use coload::sim::run_setup::{RunPlan, plan};
 use criterion::{Criterion, criterion_group, criterion_main};

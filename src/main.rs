@@ -355,7 +355,7 @@ fn run_experiment(
         b
     });
     let progress: Option<Box<dyn FnMut(usize, usize)>> = bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize)>);
-    let mut mcap = plan.experiment.spec.record.mcap.then(|| coload::sim::record_run::McapObserver::new(plan.out_dir.join("run.mcap")));
+    let mut mcap = plan.experiment.spec.record.mcap.then(|| coload::sim::run::McapObserver::new(plan.out_dir.join("run.mcap")));
     let observer = mcap.as_mut().map(|m| m as &mut dyn coload::sim::run::Observer);
     let mut summary = run(&plan, observer, RunOptions { stop: Some(stop.clone()), progress })?;
     if let Some(b) = bar {

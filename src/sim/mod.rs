@@ -6,12 +6,9 @@
 
 pub mod bridge;
 pub mod controller;
-pub mod measure;
 pub mod mujoco_log;
 pub mod native;
 pub mod oracle;
-pub mod record_run;
-pub mod record_schemas;
 pub mod run;
 pub mod run_setup;
 pub mod scene;

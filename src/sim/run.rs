@@ -29,8 +29,13 @@
 mod account;
 mod actuate;
 mod finish;
-mod step;
+mod measure;
 pub mod output;
+mod record;
+pub mod schemas;
+mod step;
+
+pub use record::{McapObserver, time_ns};
 
 pub use finish::is_disk_full;
 

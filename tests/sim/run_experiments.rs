@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use coload::distributor::Method;
 use coload::experiment::Experiment;
 use coload::report::summary::{RunStatus, RunSummary};
-use coload::sim::record_run::McapObserver;
+use coload::sim::run::McapObserver;
 use coload::sim::run::{Observer, RunOptions, run};
 use coload::sim::run_setup::plan;
 

@@ -313,11 +313,11 @@ fn each_run_writes_a_foxglove_layout_for_its_arms() {
     assert!(check_layout(&own, &r) >= 16 + 9);
 }
 
-/// Every schema of `record_schemas` passes the Foxglove subset check (the run test above
+/// Every schema of `sim::run::schemas` passes the Foxglove subset check (the run test above
 /// checks them as written in a file; this one needs no run).
 #[test]
 fn every_coload_schema_is_one_foxglove_accepts() {
-    use coload::sim::record_schemas as s;
+    use coload::sim::run::schemas as s;
     for (name, schema) in [("ArmState", s::arm_state()), ("Distribution", s::distribution()), ("Object", s::object()), ("Validation", s::validation()), ("MujocoState", s::mujoco_state())] {
         let problems = coload::record::foxglove_schema_problems(&schema);
         assert!(problems.is_empty(), "coload.{name}: {problems:?}");

@@ -18,7 +18,7 @@ use crate::report::summary::{Accumulators, ArmStep, RunStatus};
 use crate::robot::RigidMotion;
 use crate::robot::math::pose_error;
 use crate::sim::controller::{Controller, object_state};
-use crate::sim::measure::measure;
+use super::measure::measure;
 use crate::sim::oracle::Oracle;
 use crate::sim::run_setup::RunPlan;
 

@@ -6,12 +6,12 @@
 use mujoco_rs::prelude::*;
 use nalgebra::{DVector, Vector6};
 
-use super::controller::{ControlError, Controller, object_qacc};
-use super::oracle::{Oracle, weld_wrenches};
-use super::run::ArmTick;
-use super::run_setup::RunPlan;
+use crate::sim::controller::{ControlError, Controller, object_qacc};
+use crate::sim::oracle::{Oracle, weld_wrenches};
+use super::ArmTick;
+use crate::sim::run_setup::RunPlan;
 use crate::distributor::Distribution;
-use super::validate::rel_err;
+use crate::sim::validate::rel_err;
 use crate::report::summary::{Accumulators, worse};
 use crate::robot::Pose;
 

@@ -9,7 +9,7 @@
 use serde::Serialize;
 use serde_json::{Value, json};
 
-use super::run::Tick;
+use super::Tick;
 use crate::record::foxglove as fx;
 use crate::robot::Pose;
 
@@ -23,7 +23,7 @@ pub struct Stamp {
 impl Stamp {
     /// The stamp of `t` seconds.
     pub fn of(t: f64) -> Stamp {
-        let ns = super::record_run::time_ns(t);
+        let ns = super::record::time_ns(t);
         Stamp { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
     }
 }
@@ -222,7 +222,7 @@ impl ValidationMsg {
             timestamp: Stamp::of(tick.time),
             wrench_rel_error: tick.wrench_rel_error,
             object_wrench_rel_error: tick.object_wrench_rel_error,
-            qacc_rel_error: super::validate::rel_err(tick.qacc, tick.qacc_cmd),
+            qacc_rel_error: crate::sim::validate::rel_err(tick.qacc, tick.qacc_cmd),
             arms,
         }
     }

@@ -13,7 +13,7 @@
 //! | `/validation` | `coload.Validation` (JSON) | `record.rate_hz` |
 //! | `/mujoco/state` | `coload.MujocoState` (JSON): time, qpos, qvel, qacc, qacc_warmstart, ctrl | `record.rate_hz` |
 //!
-//! Our JSON schemas are in [`super::record_schemas`]. A metadata record `coload` holds the
+//! Our JSON schemas are in [`super::schemas`]. A metadata record `coload` holds the
 //! experiment file's text and path, the scene file's SHA-256, the versions and the seed; a
 //! metadata record `summary` is written at the end with the run's status.
 //!
@@ -37,9 +37,9 @@ use mujoco_rs::mujoco_c::_mjtGeomBase as mjtGeomBase;
 use mujoco_rs::prelude::*;
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen};
 
-use super::record_schemas as schemas;
-use super::run::{Observer, ObserverError, Tick};
-use super::run_setup::RunPlan;
+use super::schemas;
+use super::{Observer, ObserverError, Tick};
+use crate::sim::run_setup::RunPlan;
 use crate::record::foxglove as fx;
 use crate::record::background::{Background, Build, DEFAULT_QUEUE, Json, Proto};
 use crate::record::writer::encode_json;
@@ -346,7 +346,7 @@ impl Observer for McapObserver {
         meta.insert("scene_file".into(), plan.scene.file.clone());
         meta.insert("scene_sha256".into(), plan.scene.sha256().to_owned());
         meta.insert("coload_version".into(), env!("CARGO_PKG_VERSION").into());
-        meta.insert("mujoco_version".into(), super::version::mujoco_version());
+        meta.insert("mujoco_version".into(), crate::sim::version::mujoco_version());
         meta.insert("seed".into(), exp.spec.seed.to_string());
         meta.insert("timestep_s".into(), plan.dt.to_string());
         meta.insert("method".into(), exp.spec.distributor.method.as_str().into());
