@@ -11,7 +11,7 @@
 //! A link may have no joints (a rigid extension of its parent). Joint-space quantities are
 //! ordered link by link, joints in order: the same order as MuJoCo's dofs of the chain.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3, Vector6};
 
 use super::error::RobotError;
 use super::math::{Force, Motion, Pose, SpatialInertia, quat_to_matrix};
@@ -116,16 +116,35 @@ pub enum TaskSpace {
 }
 
 impl TaskSpace {
-    /// The rows of a 6-vector that the task keeps.
-    pub fn rows(&self) -> &'static [usize] {
+    /// Indices into a spatial 6-vector `[linear; angular]` of the task rows, in task order.
+    pub fn rows(self) -> &'static [usize] {
         match self {
             TaskSpace::Spatial => &[0, 1, 2, 3, 4, 5],
             TaskSpace::Planar => &[0, 2, 4],
         }
     }
+
     /// The task dimension m (6 or 3).
-    pub fn dim(&self) -> usize {
+    pub fn dim(self) -> usize {
         self.rows().len()
+    }
+
+    /// The task components (m-vector) of a spatial 6-vector `[linear; angular]`.
+    pub fn select(self, v: &Vector6<f64>) -> DVector<f64> {
+        DVector::from_iterator(self.dim(), self.rows().iter().map(|&r| v[r]))
+    }
+
+    /// The spatial 6-vector with the task components of `v` (m-vector) and zeros elsewhere.
+    ///
+    /// # Panics
+    /// When `v.len() != self.dim()` (a programming error inside the crate).
+    pub fn embed(self, v: &DVector<f64>) -> Vector6<f64> {
+        assert_eq!(v.len(), self.dim(), "task vector length");
+        let mut out = Vector6::zeros();
+        for (i, &r) in self.rows().iter().enumerate() {
+            out[r] = v[i];
+        }
+        out
     }
 }
 

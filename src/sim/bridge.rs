@@ -12,49 +12,11 @@
 //!   its generalised force is therefore `[force (world); moment about the origin (body frame)]`.
 //! - A weld equality contributes 6 constraint rows (`efc_force`, see [`weld_rows_to_object_wrench`]).
 
-use nalgebra::{DMatrix, DVector, Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DMatrix, Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
 
-/// The task space: which components of a spatial twist / wrench the scene uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TaskSpace {
-    /// m = 6: `[x, y, z, rx, ry, rz]` (twist) or `[fx, fy, fz, mx, my, mz]` (wrench).
-    Spatial,
-    /// m = 3, motion in the world x-z plane: `[x, z, ry]` / `[fx, fz, my]`.
-    Planar,
-}
-
-impl TaskSpace {
-    /// Task dimension m (6 or 3).
-    pub fn dim(self) -> usize {
-        self.rows().len()
-    }
-
-    /// Indices into a spatial 6-vector `[linear; angular]` of the task rows, in task order.
-    pub fn rows(self) -> &'static [usize] {
-        match self {
-            TaskSpace::Spatial => &[0, 1, 2, 3, 4, 5],
-            TaskSpace::Planar => &[0, 2, 4],
-        }
-    }
-
-    /// The task components (m-vector) of a spatial 6-vector `[linear; angular]`.
-    pub fn select(self, v: &Vector6<f64>) -> DVector<f64> {
-        DVector::from_iterator(self.dim(), self.rows().iter().map(|&r| v[r]))
-    }
-
-    /// The spatial 6-vector with the task components of `v` (m-vector) and zeros elsewhere.
-    ///
-    /// # Panics
-    /// When `v.len() != self.dim()` (a programming error inside the crate).
-    pub fn embed(self, v: &DVector<f64>) -> Vector6<f64> {
-        assert_eq!(v.len(), self.dim(), "task vector length");
-        let mut out = Vector6::zeros();
-        for (i, &r) in self.rows().iter().enumerate() {
-            out[r] = v[i];
-        }
-        out
-    }
-}
+/// The task space (the one type of [`crate::robot`]): which components of a spatial twist /
+/// wrench the scene uses.
+pub use crate::robot::TaskSpace;
 
 /// MuJoCo quaternion `(w, x, y, z)` to a unit quaternion (normalised; a zero quaternion gives NaN,
 /// so validate first).

@@ -15,7 +15,7 @@ use crate::robot::closed_chain::{ClosedChainOptions, arm_motion};
 use crate::robot::ik::IkOptions;
 use crate::robot::math::Pose;
 use crate::robot::{self as rb, RobotError};
-use crate::sim::bridge::{self, TaskSpace};
+use crate::sim::bridge;
 use crate::sim::native::{self, NativeBuildError, NativeScene};
 use crate::sim::oracle::{Oracle, OracleError};
 use crate::sim::scene::{ObjectJoints, Scene, SceneError};
@@ -91,10 +91,7 @@ pub fn validate_with(scene: &Scene, native: &NativeScene, opts: &ValidateOptions
     let samples = sample_object_states(scene, opts)?;
     let lay = scene.layout();
     let task = lay.task;
-    let rtask = match task {
-        TaskSpace::Spatial => rb::TaskSpace::Spatial,
-        TaskSpace::Planar => rb::TaskSpace::Planar,
-    };
+    let rtask = task;
     let cc = ClosedChainOptions {
         ik: IkOptions { task: rtask, position_tolerance: IK_TOLERANCE, orientation_tolerance: IK_TOLERANCE, ..IkOptions::default() },
         ..ClosedChainOptions::default()
@@ -254,11 +251,7 @@ fn check_fit(scene: &Scene, native: &NativeScene) -> Result<(), ValidateError> {
             return bad(format!("native arm `{}` drives dofs {:?}, scene arm `{}` has {:?}", arm.name(), arm.mujoco_dofs(), a.name, a.dof_adr));
         }
     }
-    let same = matches!(
-        (native.object.task_space(), lay.task),
-        (rb::TaskSpace::Spatial, TaskSpace::Spatial) | (rb::TaskSpace::Planar, TaskSpace::Planar)
-    );
-    if !same {
+    if native.object.task_space() != lay.task {
         return bad(format!("the native object moves in {:?}, the scene's task space is {:?}", native.object.task_space(), lay.task));
     }
     if !native.gravity.iter().all(|g| g.is_finite()) {
