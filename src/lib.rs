@@ -7,6 +7,8 @@
 //! - [`distributor`]: the load-distribution mathematics (no MuJoCo).
 //! - [`experiment`]: experiment files, trajectories and object feedback (no MuJoCo).
 //! - [`record`]: MCAP recording for Foxglove (no MuJoCo).
+//! - [`yaml_guard`]: the YAML pre-check of experiment and problem files (depth, tags, anchors,
+//!   duplicate keys, one document) and typed parsing that keeps every error's place.
 //! - `sim` (feature `sim`): the only code that touches MuJoCo.
 
 pub mod distributor;
@@ -14,6 +16,7 @@ pub mod experiment;
 pub mod record;
 pub mod report;
 pub mod robot;
+pub mod yaml_guard;
 
 #[cfg(feature = "sim")]
 pub mod sim;

@@ -294,21 +294,7 @@ fn run_experiment(
     use coload::sim::run::{RunOptions, run};
     use coload::sim::run_setup::plan;
 
-    let mut exp = Experiment::load(file)?;
-    if let Some(d) = duration {
-        if !(d.is_finite() && d > 0.0) {
-            anyhow::bail!("--duration {d}: must be a number of seconds greater than zero");
-        }
-        if let Some(dt) = exp.spec.timestep
-            && dt > d
-        {
-            anyhow::bail!("--duration {d}: shorter than the experiment's timestep {dt} s ({})", file.display());
-        }
-        exp.spec.duration = d;
-    }
-    if let Some(m) = method {
-        exp.spec.distributor.method = m;
-    }
+    let exp = Experiment::load(file)?.with_overrides(&coload::experiment::Overrides { duration, method, set: Vec::new() })?;
     let plan = plan(exp, out.as_deref())?;
     std::fs::create_dir_all(&plan.out_dir)
         .with_context(|| format!("{}: cannot create the output folder", plan.out_dir.display()))?;

@@ -77,6 +77,7 @@ impl ProblemSpec {
         if text.trim_start().starts_with('{') {
             serde_json::from_str(text).map_err(|e| (e.line(), e.column(), e.to_string()))
         } else {
+            crate::yaml_guard::check(text).map_err(|e| (e.line, e.column, e.to_string()))?;
             serde_yaml::from_str(text).map_err(|e| {
                 let (l, c) = e.location().map_or((0, 0), |l| (l.line(), l.column()));
                 (l, c, e.to_string())

@@ -1,34 +1,46 @@
-//! Reading an experiment file: parse ([`super::spec`]), then the checks that need no scene,
-//! each error naming the file, the line and column, the field and the fix.
+//! Reading an experiment file: the YAML pre-check and tree (`yaml_guard`), the overrides
+//! ([`super::overrides`]), the typed parse ([`super::spec`], errors worded by
+//! [`super::shape`]), then the checks that need no scene; each error names the file, the line
+//! and column (or the override), the field and the fix.
 
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use super::locate::{Position, locate};
+use super::locate::Position;
+use super::overrides::Override;
 use super::spec::{ArmSettings, ExperimentSpec, Feedback, Gains};
 use crate::distributor::Distributor;
+use crate::yaml_guard::de::{DeError, DeErrorKind};
+use crate::yaml_guard::{self, Mark, Node, Value};
 
-/// Why an experiment cannot run. Every variant names the file; all but `Io` the position.
+/// Why an experiment cannot run. Every variant names the file; all but `Io` and `Override`
+/// the position.
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum ExperimentError {
     /// The file could not be read.
     #[error("{}: cannot read the experiment: {source}", file.display())]
     Io { file: PathBuf, source: std::io::Error },
-    /// Not valid YAML of the experiment's shape (unknown keys list the valid ones).
+    /// Not YAML the pre-check accepts (syntax, depth, tags, anchors, duplicate keys, a second
+    /// document; see `yaml_guard`), or a shape error at the top level.
     #[error("{}:{line}:{column}: {message}", file.display())]
     Parse { file: PathBuf, line: usize, column: usize, message: String },
-    /// A value is out of range or inconsistent with the scene.
+    /// A value of the wrong type or shape, an unknown or missing key, a value out of range or
+    /// inconsistent with the scene.
     #[error("{}:{line}:{column}: `{field}`: {message}", file.display())]
     Invalid { file: PathBuf, line: usize, column: usize, field: String, message: String },
+    /// A value given outside the file (`--duration`, `--method`) is wrong, or makes the
+    /// experiment invalid; `origin` is how it was given (`--method paper`).
+    #[error("{origin}: `{field}`: {message} (in {})", file.display())]
+    Override { file: PathBuf, origin: String, field: String, message: String },
 }
 
 impl ExperimentError {
-    /// The field path (`arms.a2.power_cap`) of an `Invalid` error.
+    /// The field path (`arms.a2.power_cap`) of an `Invalid` or `Override` error.
     pub fn field(&self) -> Option<&str> {
         match self {
-            ExperimentError::Invalid { field, .. } => Some(field),
+            ExperimentError::Invalid { field, .. } | ExperimentError::Override { field, .. } => Some(field),
             _ => None,
         }
     }
@@ -41,13 +53,29 @@ pub struct Experiment {
     pub file: PathBuf,
     /// Its text, verbatim (recorded in the MCAP metadata).
     pub text: String,
-    /// The parsed content.
+    /// The parsed content, overrides applied.
     pub spec: ExperimentSpec,
+    /// The values given outside the file, in the order applied (see [`Experiment::with_overrides`]).
+    pub overrides: Vec<Override>,
+    /// The YAML tree the spec was parsed from, with every node's origin.
+    tree: Node,
 }
 
 /// Split `a.b[2].c` into `["a", "b", "2", "c"]`.
 fn split_path(field: &str) -> Vec<String> {
     field.replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(str::to_owned).collect()
+}
+
+/// The first node in `node`'s subtree given outside the file.
+fn given(node: &Node) -> Option<usize> {
+    if let Mark::Given(i) = node.mark {
+        return Some(i);
+    }
+    match &node.value {
+        Value::Scalar { .. } => None,
+        Value::Seq(items) => items.iter().find_map(given),
+        Value::Map(entries) => entries.iter().find_map(|(k, v)| given(k).or_else(|| given(v))),
+    }
 }
 
 impl Experiment {
@@ -56,12 +84,30 @@ impl Experiment {
     /// # Errors
     /// [`ExperimentError::Parse`] or [`ExperimentError::Invalid`].
     pub fn parse(file: &Path, text: String) -> Result<Experiment, ExperimentError> {
-        let spec: ExperimentSpec = serde_yaml::from_str(&text).map_err(|e| {
-            let (line, column) = e.location().map_or((1, 1), |l| (l.line(), l.column()));
-            let (line, column, message) = refine_position(&text, line, column, &e.to_string());
-            ExperimentError::Parse { file: file.to_owned(), line, column, message }
+        Experiment::parse_with(file, text, Vec::new())
+    }
+
+    /// [`Experiment::parse`] with `overrides` applied to the YAML tree before the typed parse.
+    pub(crate) fn parse_with(file: &Path, text: String, overrides: Vec<Override>) -> Result<Experiment, ExperimentError> {
+        let mut tree = yaml_guard::parse(&text).map_err(|e| ExperimentError::Parse {
+            file: file.to_owned(),
+            line: e.line,
+            column: e.column,
+            message: e.to_string(),
         })?;
-        let exp = Experiment { file: file.to_owned(), text, spec };
+        for (i, o) in overrides.iter().enumerate() {
+            o.apply(&mut tree, i).map_err(|message| ExperimentError::Override {
+                file: file.to_owned(),
+                origin: o.origin.clone(),
+                field: o.key.clone(),
+                message,
+            })?;
+        }
+        let spec = match yaml_guard::de::from_node::<ExperimentSpec>(&tree) {
+            Ok(spec) => spec,
+            Err(e) => return Err(shape_error(file, &overrides, &e)),
+        };
+        let exp = Experiment { file: file.to_owned(), text, spec, overrides, tree };
         exp.check()?;
         Ok(exp)
     }
@@ -85,18 +131,56 @@ impl Experiment {
         self.folder().join(&self.spec.scene)
     }
 
-    /// The position of a dotted field path (`arms.a2.power_cap`, `trajectory.waypoints[1].time`).
+    /// The position of a dotted field path (`arms.a2.power_cap`, `trajectory.waypoints[1].time`):
+    /// its key (a list item: the item), or the deepest step of it the file has; 1:1 for a
+    /// value given outside the file.
     pub fn position(&self, field: &str) -> Position {
-        let parts = split_path(field);
-        let refs: Vec<&str> = parts.iter().map(String::as_str).collect();
-        locate(&self.text, &refs)
+        let (_, mark) = self.origin(field);
+        let (line, column) = mark.position().unwrap_or((1, 1));
+        Position { line, column }
     }
 
-    /// An [`ExperimentError::Invalid`] at `field`.
+    /// Where the value at `field` came from: `(Some(i), _)` when override `i` gave it (or
+    /// part of it), else the mark of its key in the file.
+    fn origin(&self, field: &str) -> (Option<usize>, Mark) {
+        let mut node = &self.tree;
+        let mut mark = Mark::File { line: 1, column: 1 };
+        for step in split_path(field) {
+            let next = match &node.value {
+                Value::Map(_) => node.entry(&step).map(|(k, v)| (k.mark, v)),
+                Value::Seq(items) => step.parse::<usize>().ok().and_then(|i| items.get(i)).map(|v| (v.mark, v)),
+                Value::Scalar { .. } => None,
+            };
+            let Some((m, v)) = next else { return (None, mark) };
+            if let Mark::Given(i) = m {
+                return (Some(i), m);
+            }
+            mark = m;
+            node = v;
+        }
+        (given(node), mark)
+    }
+
+    /// An [`ExperimentError::Invalid`] at `field` ([`ExperimentError::Override`] when an
+    /// override gave its value).
     pub fn invalid(&self, field: impl Into<String>, message: impl Into<String>) -> ExperimentError {
         let field = field.into();
-        let Position { line, column } = self.position(&field);
-        ExperimentError::Invalid { file: self.file.clone(), line, column, field, message: message.into() }
+        let message = message.into();
+        match self.origin(&field) {
+            (Some(i), _) => {
+                let origin = self.overrides.get(i).map_or_else(|| "an override".to_owned(), |o| o.origin.clone());
+                ExperimentError::Override { file: self.file.clone(), origin, field, message }
+            }
+            (None, mark) => {
+                let (line, column) = mark.position().unwrap_or((1, 1));
+                ExperimentError::Invalid { file: self.file.clone(), line, column, field, message }
+            }
+        }
+    }
+
+    /// Whether an override gave the value at `field`.
+    fn overridden(&self, field: &str) -> bool {
+        self.origin(field).0.is_some()
     }
 
     fn check(&self) -> Result<(), ExperimentError> {
@@ -115,14 +199,19 @@ impl Experiment {
                 Err(self.invalid(field, format!("is {v} {unit}; it must be a finite number, zero or more")))
             }
         };
-        if s.name.trim().is_empty() || s.name.contains(['/', '\\']) {
-            return Err(self.invalid("name", "must be a non-empty name without `/` (it names the output folder)"));
+        if let Err(why) = check_name(&s.name) {
+            return Err(self.invalid("name", format!("{why}; the name is one folder name (the output folder `runs/<name>`)")));
         }
         positive("duration", s.duration, "s")?;
         if let Some(dt) = s.timestep {
             positive("timestep", dt, "s")?;
             if dt > s.duration {
-                return Err(self.invalid("timestep", format!("{dt} s is longer than the duration {} s", s.duration)));
+                // Blame the value given last: an override of the duration, else the timestep.
+                return Err(if self.overridden("duration") && !self.overridden("timestep") {
+                    self.invalid("duration", format!("{} s is shorter than the timestep {dt} s", s.duration))
+                } else {
+                    self.invalid("timestep", format!("{dt} s is longer than the duration {} s", s.duration))
+                });
             }
         }
         positive("record.rate_hz", s.record.rate_hz, "Hz")?;
@@ -191,37 +280,48 @@ impl Experiment {
     }
 }
 
-/// serde_yaml's position of an unknown or duplicate key is sometimes the start of the
-/// enclosing document (inside internally tagged enums such as `trajectory`, and for duplicate
-/// top-level keys). Point at the key itself instead, and drop the message's own
-/// "at line L column C" suffix (the error prints the position in front).
-fn refine_position(text: &str, line: usize, column: usize, message: &str) -> (usize, usize, String) {
-    let message = match message.rfind(" at line ") {
-        Some(i) if message[i..].contains(" column ") => message[..i].to_owned(),
-        _ => message.to_owned(),
-    };
-    let key = ["unknown field `", "duplicate field `"].iter().find_map(|p| {
-        let rest = &message[message.find(p)? + p.len()..];
-        Some((rest[..rest.find('`')?].to_owned(), p.starts_with("duplicate")))
-    });
-    let Some((key, duplicate)) = key else { return (line, column, message) };
-    let hits = super::locate::key_positions(text, &key);
-    if hits.iter().any(|p| p.line == line) && !duplicate {
-        return (line, column, message);
+/// Why `name` is not one path component (`runs/<name>` must stay inside `runs/`).
+fn check_name(name: &str) -> Result<(), String> {
+    if name.trim().is_empty() {
+        return Err("is empty".into());
     }
-    let pick = if duplicate { hits.get(1) } else { hits.iter().find(|p| p.line >= line).or(hits.first()) };
-    let Some(p) = pick else { return (line, column, message) };
-    // Name the top-level block the key sits in when serde lost the path.
-    let lines: Vec<&str> = text.lines().take(p.line).collect();
-    let top = lines.iter().rev().find_map(|l| {
-        let t = l.trim_end();
-        (!t.is_empty() && !t.starts_with([' ', '#', '-'])).then(|| t.split(':').next().unwrap_or("").to_owned())
-    });
-    let message = match top {
-        Some(top) if p.column > 1 && !message.starts_with(&top) => format!("{top}: {message}"),
-        _ => message,
-    };
-    (p.line, p.column, message)
+    if name == "." || name == ".." {
+        return Err(format!("is `{name}`, which names a folder above or at `runs/`, not one of its own"));
+    }
+    if let Some(c) = name.chars().find(|c| matches!(c, '/' | '\\' | '\0')) {
+        let c = if c == '\0' { "NUL".to_owned() } else { format!("`{c}`") };
+        return Err(format!("contains {c}, a path separator or a character no file name may hold"));
+    }
+    Ok(())
+}
+
+/// A typed-parse error as an [`ExperimentError`]: at its node in the file, or naming the
+/// override that gave the node.
+fn shape_error(file: &Path, overrides: &[Override], e: &DeError) -> ExperimentError {
+    let (path, message) = super::shape::message(&e.path, &e.kind);
+    let field = path.join(".");
+    match e.mark {
+        Some(Mark::Given(i)) => ExperimentError::Override {
+            file: file.to_owned(),
+            origin: overrides.get(i).map_or_else(|| "an override".to_owned(), |o| o.origin.clone()),
+            field,
+            message,
+        },
+        mark => {
+            let (line, column) = mark.and_then(|m| m.position()).unwrap_or((1, 1));
+            if field.is_empty() {
+                let message = match &e.kind {
+                    DeErrorKind::InvalidType { found, .. } => format!(
+                        "the file holds {found}, not an experiment; give at least `name`, `scene` and `duration` (see experiments/README.md)"
+                    ),
+                    _ => message,
+                };
+                ExperimentError::Parse { file: file.to_owned(), line, column, message }
+            } else {
+                ExperimentError::Invalid { file: file.to_owned(), line, column, field, message }
+            }
+        }
+    }
 }
 
 /// The symmetric 3x3 inertia of `[ixx, iyy, izz, ixy, ixz, iyz]`.

@@ -4,7 +4,9 @@
 //!
 //! - [`spec`]: the YAML schema (every key documented in `experiments/README.md`).
 //! - [`load`]: reading a file and the checks that need no scene; errors with line and column.
-//! - [`locate`]: line and column of a key path, for errors found after parsing.
+//! - [`locate`]: line and column of a key path in a block-style text.
+//! - [`overrides`]: values given outside the file (`--duration`, `--method`), applied to the
+//!   YAML tree before the typed parse, errors naming them.
 //! - [`trajectory`]: object reference trajectories (hold, waypoints, circle, Lissajous),
 //!   analytic pose, twist, acceleration.
 //! - [`control`]: object-level SE(3) feedback and each arm's joint acceleration.
@@ -12,7 +14,10 @@
 pub mod control;
 pub mod load;
 pub mod locate;
+pub mod overrides;
+mod shape;
 pub mod spec;
 pub mod trajectory;
 
 pub use load::{Experiment, ExperimentError};
+pub use overrides::{Override, Overrides};

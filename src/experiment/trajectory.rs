@@ -48,6 +48,7 @@
 mod error;
 mod periodic;
 mod profile;
+mod read;
 mod spec;
 mod waypoints;
 

@@ -1,13 +1,14 @@
 //! The YAML `trajectory:` block, as written (angles in degrees). [`super::Trajectory::new`]
-//! validates it and converts it to radians.
+//! validates it and converts it to radians; [`super::read`] reads it from YAML.
 
 use serde::{Deserialize, Serialize};
 
 /// What the YAML `trajectory:` block deserialises into; `type` selects the kind. Positions are
 /// offsets (m, world frame) from the start pose's position; rotations (deg, world frame) act
-/// on the start orientation. Unknown keys are refused.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+/// on the start orientation. Unknown keys are refused. Read by hand ([`super::read`]), not as
+/// a serde tagged enum, so that errors inside keep their line, column and field path.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
 pub enum TrajectorySpec {
     /// `type: hold`: stay at the start pose (zero twist and acceleration). No other keys (a
     /// struct variant, so that `deny_unknown_fields` refuses them; a unit variant would not).

@@ -1,0 +1,90 @@
+//! Values given outside the experiment file (`coload run --duration`, `--method`; a coming
+//! `--set KEY=VALUE`): each is an [`Override`] of one dotted key with a YAML value, applied to
+//! the file's YAML tree before the typed parse and the checks. Every node an override brings
+//! keeps its origin, so an error in it, found while parsing or later against the scene, names
+//! the override (`--method paper`) and not a line of the file.
+
+use super::load::{Experiment, ExperimentError};
+use crate::distributor::Method;
+use crate::yaml_guard::{self, Mark, Node};
+
+/// One value given outside the file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Override {
+    /// Dotted key path in the file's terms (`duration`, `distributor.method`,
+    /// `arms.a1.power_cap`, `trajectory.waypoints.0.time`: list items by number from 0).
+    pub key: String,
+    /// The value as YAML text: a scalar (`0.5`, `paper`) or a flow list or mapping (`[1, 2]`).
+    pub value: String,
+    /// How the user gave it, for errors (`--method paper`, `--set duration=2`).
+    pub origin: String,
+}
+
+/// The overrides `coload run` takes; [`Overrides::list`] turns them into [`Override`]s.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overrides {
+    /// `--duration S`: `duration` (s).
+    pub duration: Option<f64>,
+    /// `--method M`: `distributor.method`.
+    pub method: Option<Method>,
+    /// Any further key, applied after the two above (in order; a later one wins).
+    pub set: Vec<Override>,
+}
+
+/// `x` as YAML (non-finite values as `.nan`, `.inf`, `-.inf`, which the checks then refuse).
+fn yaml_number(x: f64) -> String {
+    if x.is_nan() {
+        ".nan".to_owned()
+    } else if x.is_infinite() {
+        if x > 0.0 { ".inf".to_owned() } else { "-.inf".to_owned() }
+    } else {
+        format!("{x:?}")
+    }
+}
+
+impl Overrides {
+    /// Every override, in the order applied.
+    pub fn list(&self) -> Vec<Override> {
+        let mut out = Vec::new();
+        if let Some(d) = self.duration {
+            out.push(Override { key: "duration".into(), value: yaml_number(d), origin: format!("--duration {d}") });
+        }
+        if let Some(m) = self.method {
+            let m = m.as_str();
+            out.push(Override { key: "distributor.method".into(), value: m.into(), origin: format!("--method {m}") });
+        }
+        out.extend(self.set.iter().cloned());
+        out
+    }
+}
+
+impl Override {
+    /// Put this override (number `index` in the experiment's list) into `root`.
+    ///
+    /// # Errors
+    /// Why the key or the value is unusable (the message, without the origin).
+    pub(crate) fn apply(&self, root: &mut Node, index: usize) -> Result<(), String> {
+        let path: Vec<&str> = self.key.split('.').collect();
+        if path.iter().any(|s| s.trim().is_empty()) {
+            return Err(format!("`{}` is not a key path; write dotted keys such as `distributor.method`", self.key));
+        }
+        let mut value = yaml_guard::parse(&self.value)
+            .map_err(|e| format!("the value `{}` is not a YAML value: {e}", self.value))?;
+        value.remark(Mark::Given(index));
+        root.set(&path, value)
+    }
+}
+
+impl Experiment {
+    /// This experiment with `overrides` applied (after any it already has), parsed and
+    /// checked again: the result is what the run uses.
+    ///
+    /// # Errors
+    /// [`ExperimentError::Override`] when an override's key or value is wrong (or makes the
+    /// experiment invalid, e.g. `--duration 0`); the errors of [`Experiment::parse`] otherwise.
+    pub fn with_overrides(self, overrides: &Overrides) -> Result<Experiment, ExperimentError> {
+        let mut list = self.overrides;
+        list.extend(overrides.list());
+        Experiment::parse_with(&self.file, self.text, list)
+    }
+}

@@ -1,0 +1,174 @@
+//! The wording of shape errors (a wrong type, a list of the wrong length, an unknown or
+//! missing key): what each field wants, in the user's words and with the unit of
+//! `experiments/README.md` ("a number (seconds)", "a list of 3 numbers (m, ...)"), instead of
+//! serde's type names ("expected f64").
+
+use crate::yaml_guard::de::DeErrorKind;
+
+/// What a field wants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Want {
+    /// A number, with its unit.
+    Num(&'static str),
+    /// A whole number, with its range.
+    Int(&'static str),
+    /// A list of this many numbers, with their unit and meaning.
+    List(usize, &'static str),
+    /// One number for every joint or one per joint, with the unit.
+    PerJoint(&'static str),
+    /// `true` or `false`.
+    Bool,
+    /// Text, described.
+    Text(&'static str),
+}
+
+impl Want {
+    fn describe(self) -> String {
+        match self {
+            Want::Num(u) => format!("a number ({u})"),
+            Want::Int(r) => format!("a whole number ({r})"),
+            Want::List(n, u) => format!("a list of {n} numbers ({u})"),
+            Want::PerJoint(u) => format!("a number ({u}, the same for every joint) or a list of numbers (one per joint)"),
+            Want::Bool => "`true` or `false`".to_owned(),
+            Want::Text(t) => t.to_owned(),
+        }
+    }
+
+    /// What one item of a list wants.
+    fn item(self) -> Option<Want> {
+        match self {
+            Want::List(_, u) | Want::PerJoint(u) => Some(Want::Num(u)),
+            _ => None,
+        }
+    }
+}
+
+/// The fields with a unit or a fixed shape; `*` stands for any one segment.
+const FIELDS: &[(&str, Want)] = &[
+    ("name", Want::Text("a name (one folder name)")),
+    ("description", Want::Text("text")),
+    ("scene", Want::Text("a path to the MJCF scene")),
+    ("duration", Want::Num("seconds")),
+    ("timestep", Want::Num("seconds")),
+    ("seed", Want::Int("0 or more")),
+    ("object.body", Want::Text("a body name")),
+    ("object.reference_point", Want::List(3, "m, body frame")),
+    ("object.mass", Want::Num("kg")),
+    ("object.com", Want::List(3, "m, body frame")),
+    ("object.inertia", Want::List(6, "[ixx, iyy, izz, ixy, ixz, iyz], kg m^2")),
+    ("arms.*.power_cap", Want::Num("units of tau^T W tau: (N m)^2 with unit weights")),
+    ("arms.*.torque_limit", Want::PerJoint("N m or N")),
+    ("arms.*.weight", Want::PerJoint("no unit")),
+    ("trajectory.waypoints.*.time", Want::Num("seconds")),
+    ("trajectory.waypoints.*.position", Want::List(3, "m, offset from the start position, world frame")),
+    ("trajectory.waypoints.*.rotation_deg", Want::List(3, "deg, rotation vector, world frame")),
+    ("trajectory.radius", Want::Num("m")),
+    ("trajectory.period", Want::Num("seconds")),
+    ("trajectory.ramp", Want::Num("seconds")),
+    ("trajectory.amplitude", Want::List(3, "m, one per world axis x, y, z")),
+    ("trajectory.frequency_hz", Want::List(3, "Hz, one per world axis x, y, z")),
+    ("trajectory.phase_deg", Want::List(3, "deg, one per world axis x, y, z")),
+    ("trajectory.orientation.axis", Want::List(3, "world frame")),
+    ("trajectory.orientation.amplitude_deg", Want::Num("deg")),
+    ("trajectory.orientation.period", Want::Num("seconds")),
+    ("control.null_space_damping", Want::Num("1/s")),
+    ("control.settle", Want::Num("seconds")),
+    ("control.feedback.*.kp", Want::Num("1/s^2")),
+    ("control.feedback.*.kd", Want::Num("1/s")),
+    ("control.divergence.position_error_m", Want::Num("m")),
+    ("control.divergence.orientation_error_rad", Want::Num("rad")),
+    ("record.rate_hz", Want::Num("Hz")),
+    ("record.visual_rate_hz", Want::Num("Hz")),
+    ("record.out", Want::Text("a folder path")),
+    ("record.mcap", Want::Bool),
+    ("record.writer_thread", Want::Bool),
+];
+
+fn matches(pattern: &str, path: &[String]) -> bool {
+    let p: Vec<&str> = pattern.split('.').collect();
+    p.len() == path.len() && p.iter().zip(path).all(|(a, b)| *a == "*" || a == b)
+}
+
+/// What the field at `path` wants, from the table (an item of a list: the list's item).
+fn want(path: &[String]) -> Option<Want> {
+    let find = |path: &[String]| FIELDS.iter().find(|(p, _)| matches(p, path)).map(|(_, w)| *w);
+    find(path).or_else(|| {
+        let (last, parent) = path.split_last()?;
+        last.parse::<usize>().ok()?;
+        find(parent)?.item()
+    })
+}
+
+/// serde's description of an expected type, in the user's words.
+fn plain_words(expected: &str) -> String {
+    match expected {
+        "f64" | "f32" => "a number".to_owned(),
+        "u64" | "u32" | "u16" | "u8" | "usize" => "a whole number (0 or more)".to_owned(),
+        "i64" | "i32" | "i16" | "i8" | "isize" => "a whole number".to_owned(),
+        "a boolean" => "`true` or `false`".to_owned(),
+        "a string" => "text".to_owned(),
+        "a sequence" => "a list".to_owned(),
+        e if e.starts_with("struct ") || e == "a map" => "a block of `key: value` entries".to_owned(),
+        e => match e.strip_prefix("an array of length ") {
+            Some(n) => format!("a list of {n} numbers"),
+            None => e.to_owned(),
+        },
+    }
+}
+
+/// The message of a shape error at `path` (without the field, which the error prints), and
+/// the path to name: a missing key's own path (`trajectory.waypoints.1.time`).
+pub(crate) fn message(path: &[String], kind: &DeErrorKind) -> (Vec<String>, String) {
+    let wanted = |expected: &str| want(path).map_or_else(|| plain_words(expected), Want::describe);
+    match kind {
+        DeErrorKind::InvalidType { found, expected } | DeErrorKind::InvalidValue { found, expected } => {
+            (path.to_vec(), format!("is {found}; expected {}", wanted(expected)))
+        }
+        DeErrorKind::InvalidLength { len, expected } => {
+            let entries = if *len == 1 { "entry" } else { "entries" };
+            (path.to_vec(), format!("has {len} {entries}; expected {}", wanted(expected)))
+        }
+        DeErrorKind::UnknownField { field, expected } => (path.to_vec(), format!("unknown field `{field}`, {}", one_of(expected))),
+        DeErrorKind::UnknownVariant { variant, expected } => {
+            (path.to_vec(), format!("unknown value `{variant}`, {}", one_of(expected)))
+        }
+        DeErrorKind::MissingField { field } => {
+            let mut full = path.to_vec();
+            full.push((*field).to_owned());
+            let what = want(&full).map_or_else(String::new, |w| format!(": give {}", w.describe()));
+            (full, format!("is missing (a required key){what}"))
+        }
+        other => (path.to_vec(), other.to_string()),
+    }
+}
+
+fn one_of(names: &[&str]) -> String {
+    let list: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+    format!("expected one of {}", list.join(", "))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(s: &str) -> Vec<String> {
+        s.split('.').map(str::to_owned).collect()
+    }
+
+    #[test]
+    fn units_come_from_the_table() {
+        let t = DeErrorKind::InvalidType { found: "the string \"fast\"".into(), expected: "f64".into() };
+        assert_eq!(message(&p("duration"), &t).1, "is the string \"fast\"; expected a number (seconds)");
+        assert_eq!(message(&p("trajectory.amplitude.1"), &t).1, "is the string \"fast\"; expected a number (m, one per world axis x, y, z)");
+        assert_eq!(message(&p("distributor.settings.tolerance"), &t).1, "is the string \"fast\"; expected a number");
+        let b = DeErrorKind::InvalidType { found: "the number 1".into(), expected: "a boolean".into() };
+        assert_eq!(message(&p("record.mcap"), &b).1, "is the number 1; expected `true` or `false`");
+        let u = DeErrorKind::InvalidType { found: "the number -1".into(), expected: "u64".into() };
+        assert_eq!(message(&p("seed"), &u).1, "is the number -1; expected a whole number (0 or more)");
+        let l = DeErrorKind::InvalidLength { len: 2, expected: "an array of length 3".into() };
+        assert_eq!(message(&p("trajectory.phase_deg"), &l).1, "has 2 entries; expected a list of 3 numbers (deg, one per world axis x, y, z)");
+        let m = DeErrorKind::MissingField { field: "time" };
+        let (path, msg) = message(&p("trajectory.waypoints.1"), &m);
+        assert_eq!((path.join("."), msg.as_str()), ("trajectory.waypoints.1.time".into(), "is missing (a required key): give a number (seconds)"));
+    }
+}
