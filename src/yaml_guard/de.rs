@@ -244,9 +244,23 @@ impl<'de> de::Deserializer<'de> for NodeDe<'de> {
         self.place(r)
     }
 
+    fn deserialize_struct<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        _fields: &'static [&'static str],
+        v: V,
+    ) -> Result<V::Value, DeError> {
+        // serde's structs also take a list of their fields in order; a file names its keys.
+        if let Value::Seq(_) = self.node.value {
+            let e = <DeError as de::Error>::invalid_type(de::Unexpected::Seq, &v);
+            return self.place(Err(e));
+        }
+        self.deserialize_any(v)
+    }
+
     serde::forward_to_deserialize_any! {
         bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char bytes byte_buf unit unit_struct
-        seq tuple tuple_struct map struct ignored_any
+        seq tuple tuple_struct map ignored_any
     }
 }
 

@@ -50,7 +50,7 @@ pub enum GuardErrorKind {
     Syntax {
         /// The parser's message, without its own position.
         message: String,
-        /// ` (error at line L, column C); a tab indents line T: YAML forbids tabs in indentation, ...`.
+        /// ` (error at line L, column C); a tab at line T, column U: YAML forbids tabs in indentation, ...`.
         hint: Option<String>,
     },
     /// Nested deeper than [`MAX_DEPTH`].
@@ -122,6 +122,13 @@ fn mark_of(m: &Marker) -> Mark {
     Mark::File { line: m.line(), column: m.col() + 1 }
 }
 
+fn earlier(a: Mark, b: Mark) -> Mark {
+    match (a.position(), b.position()) {
+        (Some(pa), Some(pb)) if pb < pa => b,
+        _ => a,
+    }
+}
+
 fn err(m: &Marker, kind: GuardErrorKind) -> GuardError {
     GuardError { line: m.line(), column: m.col() + 1, kind }
 }
@@ -175,8 +182,10 @@ impl<'t> Builder<'t> {
     /// Refuse anchors and tags on a node.
     fn plain(&self, m: &Marker, anchor: usize, tag: Option<&yaml_rust2::parser::Tag>) -> Result<(), GuardError> {
         if let Some(t) = tag {
-            let tag = format!("{}{}", t.handle, t.suffix);
-            let (line, column) = self.before(m, &tag);
+            // As written: `!!int` reaches us as the handle `tag:yaml.org,2002:` and `int`.
+            let written = [format!("{}{}", t.handle, t.suffix), format!("!!{}", t.suffix), format!("!{}", t.suffix)];
+            let found = written.iter().find_map(|w| self.find_before(m, w).map(|p| (w.clone(), p)));
+            let (tag, (line, column)) = found.unwrap_or_else(|| (written[0].clone(), (m.line(), m.col() + 1)));
             return Err(GuardError { line, column, kind: GuardErrorKind::Tag { tag } });
         }
         if anchor != 0 {
@@ -189,21 +198,32 @@ impl<'t> Builder<'t> {
     /// The position of the last `needle` before the event at `m` (the event's mark is that of
     /// the node after a tag or an anchor), within two lines; else `m`'s.
     fn before(&self, m: &Marker, needle: &str) -> (usize, usize) {
+        self.find_before(m, needle).unwrap_or((m.line(), m.col() + 1))
+    }
+
+    fn find_before(&self, m: &Marker, needle: &str) -> Option<(usize, usize)> {
         let end = self.text.char_indices().nth(m.index()).map_or(self.text.len(), |(b, _)| b);
         let head = &self.text[..end];
-        let found = head.rfind(needle).filter(|&b| head[b..].matches('\n').count() <= 2);
-        match found {
-            Some(b) => {
-                let line = head[..b].matches('\n').count() + 1;
-                let column = head[..b].rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-                (line, column)
-            }
-            None => (m.line(), m.col() + 1),
-        }
+        let b = head.rfind(needle).filter(|&b| head[b..].matches('\n').count() <= 2)?;
+        let line = head[..b].matches('\n').count() + 1;
+        let column = head[..b].rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        Some((line, column))
     }
 
     /// A finished node goes into its parent (or is the document).
     fn push(&mut self, node: Node, m: &Marker) -> Result<(), GuardError> {
+        // The parser marks a block mapping where it recognised its first key (at the `:`):
+        // a collection starts no later than its first child.
+        if let Some(Frame::Seq { mark, items: children } ) = self.stack.last_mut()
+            && children.is_empty()
+        {
+            *mark = earlier(*mark, node.mark);
+        }
+        if let Some(Frame::Map { mark, entries, key: None, .. }) = self.stack.last_mut()
+            && entries.is_empty()
+        {
+            *mark = earlier(*mark, node.mark);
+        }
         match self.stack.last_mut() {
             None => self.root = Some(node),
             Some(Frame::Seq { items, .. }) => items.push(node),
@@ -238,20 +258,18 @@ fn syntax_error(text: &str, e: &yaml_rust2::ScanError) -> GuardError {
         // The scanner's own limit on flow nesting (255), reached while it looked ahead.
         return GuardError { line, column, kind: GuardErrorKind::TooDeep };
     }
-    // The scanner may stop on the line before the tabbed one (a plain scalar's continuation).
-    let tab = text
-        .lines()
-        .enumerate()
-        .take(line + 1)
-        .filter_map(|(i, l)| {
-            let indent = &l[..l.len() - l.trim_start_matches([' ', '\t']).len()];
-            indent.find('\t').map(|c| (i + 1, c + 1))
-        })
-        .last();
-    match tab {
+    // A tab on the error's line, or indenting a line up to the next one (the scanner may stop
+    // on the line before the tabbed one, in a plain scalar's continuation).
+    let lines: Vec<&str> = text.lines().collect();
+    let on_line = lines.get(line - 1).and_then(|l| l.find('\t')).map(|c| (line, c + 1));
+    let indented = lines.iter().enumerate().take(line + 1).filter_map(|(i, l)| {
+        let indent = &l[..l.len() - l.trim_start_matches([' ', '\t']).len()];
+        indent.find('\t').map(|c| (i + 1, c + 1))
+    });
+    match on_line.or_else(|| indented.last()) {
         Some((tl, tc)) => {
             let hint = format!(
-                " (error at line {line}, column {column}); a tab indents line {tl}: YAML forbids tabs in indentation, indent with spaces"
+                " (error at line {line}, column {column}); a tab at line {tl}, column {tc}: YAML forbids tabs in indentation, indent (and separate keys from values) with spaces"
             );
             GuardError { line: tl, column: tc, kind: GuardErrorKind::Syntax { message, hint: Some(hint) } }
         }

@@ -4,4 +4,6 @@
 //! `cargo test --test experiment` runs them all; `cargo test --test experiment errors::` one module.
 
 mod errors;
+mod guard;
+mod shape;
 mod trajectory;
