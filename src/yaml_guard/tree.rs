@@ -191,7 +191,9 @@ impl Node {
                     let i = step
                         .parse::<usize>()
                         .map_err(|_| format!("{here} is a list; address its items by number (0 to {})", n.saturating_sub(1)))?;
-                    items.get_mut(i).ok_or_else(|| format!("{here} has {n} items; there is no item {i}"))?
+                    items.get_mut(i).ok_or_else(|| {
+                        format!("{here} has {n} item{}; there is no item {i}", if n == 1 { "" } else { "s" })
+                    })?
                 }
                 Value::Scalar { .. } => return Err(format!("{here} is a single value; it has no key `{step}`")),
             };

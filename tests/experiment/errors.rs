@@ -219,3 +219,21 @@ fn paper_beyond_its_arm_limit_is_refused_before_the_run() {
     let msg = rejected("paper_limit", "paper_too_many_arms.yaml", 6, 3);
     assert_has(&msg, &["`distributor.method`", "N = 3", "paper_max_arms = 2", "`dual`"]);
 }
+
+#[test]
+fn method_flag_is_blamed_not_the_files_method_line() {
+    // The file says `method: dual` (line 7); `--method paper` is what the scene refuses.
+    let (out, out_dir, _tmp) = run("paper_flag", "paper_by_flag.yaml", &["--method", "paper"]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert!(!out_dir.exists());
+    let want = "coload: error: --method paper: `distributor.method`: `paper` visits up to 2^N subsets";
+    assert!(err.starts_with(want), "expected\n  {want}\ngot\n  {err}");
+    assert_has(&err, &["N = 3", "paper_max_arms = 2", &format!("(in {})", fixture("paper_by_flag.yaml").display())]);
+    assert!(!err.contains(".yaml:7:"), "the file's line is not to blame: {err}");
+    // `--duration 0` names the flag too.
+    let (out, _, _tmp) = run("duration_flag", "minimal.yaml", &["--duration", "0"]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert!(err.starts_with("coload: error: --duration 0: `duration`: is 0 s"), "{err}");
+}

@@ -5,5 +5,6 @@
 
 mod errors;
 mod guard;
+mod overrides;
 mod shape;
 mod trajectory;
