@@ -1,6 +1,6 @@
 //! Reading an experiment file: the YAML pre-check and tree (`yaml_guard`), the overrides
 //! ([`super::overrides`]), the typed parse ([`super::spec`], errors worded by
-//! [`super::shape`]), then the checks that need no scene; each error names the file, the line
+//! `experiment::shape`), then the checks that need no scene; each error names the file, the line
 //! and column (or the override), the field and the fix.
 
 use std::path::{Path, PathBuf};

@@ -262,11 +262,11 @@ fn syntax_error(text: &str, e: &yaml_rust2::ScanError) -> GuardError {
     // on the line before the tabbed one, in a plain scalar's continuation).
     let lines: Vec<&str> = text.lines().collect();
     let on_line = lines.get(line - 1).and_then(|l| l.find('\t')).map(|c| (line, c + 1));
-    let indented = lines.iter().enumerate().take(line + 1).filter_map(|(i, l)| {
+    let mut indented = lines.iter().enumerate().take(line + 1).filter_map(|(i, l)| {
         let indent = &l[..l.len() - l.trim_start_matches([' ', '\t']).len()];
         indent.find('\t').map(|c| (i + 1, c + 1))
     });
-    match on_line.or_else(|| indented.last()) {
+    match on_line.or_else(|| indented.next_back()) {
         Some((tl, tc)) => {
             let hint = format!(
                 " (error at line {line}, column {column}); a tab at line {tl}, column {tc}: YAML forbids tabs in indentation, indent (and separate keys from values) with spaces"

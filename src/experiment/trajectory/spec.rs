@@ -1,11 +1,11 @@
 //! The YAML `trajectory:` block, as written (angles in degrees). [`super::Trajectory::new`]
-//! validates it and converts it to radians; [`super::read`] reads it from YAML.
+//! validates it and converts it to radians; `trajectory/read.rs` reads it from YAML.
 
 use serde::{Deserialize, Serialize};
 
 /// What the YAML `trajectory:` block deserialises into; `type` selects the kind. Positions are
 /// offsets (m, world frame) from the start pose's position; rotations (deg, world frame) act
-/// on the start orientation. Unknown keys are refused. Read by hand ([`super::read`]), not as
+/// on the start orientation. Unknown keys are refused. Read by hand (`trajectory/read.rs`), not as
 /// a serde tagged enum, so that errors inside keep their line, column and field path.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
