@@ -4,4 +4,7 @@
 //! `cargo test --test experiment` runs them all; `cargo test --test experiment errors::` one module.
 
 mod errors;
+mod guard;
+mod overrides;
+mod shape;
 mod trajectory;
