@@ -6,6 +6,7 @@
 //!
 //! - [`distributor`]: the load-distribution mathematics (no MuJoCo).
 //! - [`experiment`]: experiment files, trajectories and object feedback (no MuJoCo).
+//! - [`norms`]: the error norms (`rel_err`, `worse`, RMS and maximum) of every comparison.
 //! - [`record`]: MCAP recording for Foxglove (no MuJoCo).
 //! - [`yaml_guard`]: the YAML pre-check of experiment and problem files (depth, tags, anchors,
 //!   duplicate keys, one document) and typed parsing that keeps every error's place.
@@ -13,6 +14,7 @@
 
 pub mod distributor;
 pub mod experiment;
+pub mod norms;
 pub mod record;
 pub mod report;
 pub mod robot;

@@ -11,6 +11,8 @@
 //! steps are split into steps whose caps some distribution could have met (`s* <= 1`) and
 //! steps on which no distribution could (infeasible, `s* > 1`).
 
+pub use crate::norms::{RmsMax, worse};
+
 use super::summary::{ArmSummary, CapsSummary, ModelAgreement, SolverSummary, Tracking, WrenchAgreement};
 
 /// Relative tolerance on a cap (and on a torque limit) before a step counts as over it.
@@ -27,42 +29,6 @@ pub fn steps_to_time(steps: usize, dt: f64) -> f64 {
     let t = steps as f64 * dt;
     let r = (t * 1e9).round() / 1e9;
     if r.is_finite() { r } else { t }
-}
-
-/// RMS and maximum of a stream of non-negative numbers.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RmsMax {
-    sum_sq: f64,
-    max: f64,
-    n: usize,
-}
-
-impl RmsMax {
-    /// Add one value (NaN counts as infinite).
-    pub fn push(&mut self, v: f64) {
-        let v = if v.is_nan() { f64::INFINITY } else { v.abs() };
-        self.sum_sq += v * v;
-        self.max = self.max.max(v);
-        self.n += 1;
-    }
-    /// Root mean square; `None` when nothing was pushed.
-    pub fn rms(&self) -> Option<f64> {
-        (self.n > 0).then(|| (self.sum_sq / self.n as f64).sqrt())
-    }
-    /// Maximum; `None` when nothing was pushed.
-    pub fn max(&self) -> Option<f64> {
-        (self.n > 0).then_some(self.max)
-    }
-    /// Number of values.
-    pub fn count(&self) -> usize {
-        self.n
-    }
-}
-
-/// The larger of two errors, NaN counting as infinite.
-pub fn worse(a: f64, b: f64) -> f64 {
-    let f = |x: f64| if x.is_nan() { f64::INFINITY } else { x };
-    f(a).max(f(b))
 }
 
 /// What one arm did in one step, as the loop hands it to [`ArmAccumulator::push`].
@@ -292,14 +258,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rms_max_and_percentiles() {
-        let mut r = RmsMax::default();
-        assert_eq!((r.rms(), r.max()), (None, None));
-        for v in [3.0, -4.0] {
-            r.push(v);
-        }
-        assert!((r.rms().unwrap() - (12.5f64).sqrt()).abs() < 1e-15);
-        assert_eq!(r.max(), Some(4.0));
+    fn percentiles() {
         let a = Accumulators { solve_ns: (1..=100).rev().collect(), ..Accumulators::default() };
         let s = a.solver("dual");
         assert_eq!((s.median_ns, s.p99_ns, s.max_ns), (Some(51), Some(99), Some(100)));

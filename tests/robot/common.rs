@@ -192,13 +192,9 @@ pub fn uniform(r: &mut ChaCha8Rng, n: usize, s: f64) -> Vec<f64> {
     (0..n).map(|_| r.random_range(-s..s)).collect()
 }
 
-/// `max_i |a_i - b_i| / max(1, max_i |b_i|)`: absolute for quantities below 1, relative
-/// above.
-pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len());
-    let scale = b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale
-}
+/// The crate's one error norm: `max_i |a_i - b_i| / max(1, max_i |b_i|)` (infinite on NaN or
+/// a length mismatch).
+pub use coload::norms::rel_err;
 
 /// MuJoCo-side helpers (the oracle).
 #[cfg(feature = "sim")]

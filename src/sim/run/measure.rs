@@ -11,8 +11,9 @@ use crate::sim::oracle::{Oracle, weld_wrenches};
 use super::ArmTick;
 use crate::sim::run_setup::RunPlan;
 use crate::distributor::Distribution;
-use crate::sim::validate::rel_err;
-use crate::report::summary::{Accumulators, worse};
+use crate::norms::rel_err;
+use crate::norms::worse;
+use crate::report::summary::Accumulators;
 use crate::robot::Pose;
 
 /// The measurements of a recorded tick: fills `ticks`, updates `acc`, returns the stacked

@@ -222,7 +222,7 @@ impl ValidationMsg {
             timestamp: Stamp::of(tick.time),
             wrench_rel_error: tick.wrench_rel_error,
             object_wrench_rel_error: tick.object_wrench_rel_error,
-            qacc_rel_error: crate::sim::validate::rel_err(tick.qacc, tick.qacc_cmd),
+            qacc_rel_error: crate::norms::rel_err(tick.qacc, tick.qacc_cmd),
             arms,
         }
     }

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use super::report::{ArmErrors, ArmReport, QuantityErrors, THRESHOLD, ValidationReport, WeldResidual, Worst, WorstCases};
 use super::sampling::{sample_object_states, v3};
-use crate::report::summary::worse;
+use crate::norms::worse;
 use crate::robot::closed_chain::{ClosedChainOptions, arm_motion};
 use crate::robot::ik::IkOptions;
 use crate::robot::math::Pose;
@@ -212,17 +212,8 @@ pub fn validate_with(scene: &Scene, native: &NativeScene, opts: &ValidateOptions
     })
 }
 
-/// `max |n - m| / max(max |m|, 1)` over the entries (equal lengths); NaN becomes infinity.
-/// The error norm of `validate` and of `coload run`'s model agreement.
-pub fn rel_err(native: &[f64], mujoco: &[f64]) -> f64 {
-    if native.len() != mujoco.len() {
-        return f64::INFINITY;
-    }
-    let diff = native.iter().zip(mujoco).map(|(a, b)| (a - b).abs()).fold(0.0, worse);
-    let scale = mujoco.iter().map(|x| x.abs()).fold(1.0, worse);
-    let e = diff / scale;
-    if e.is_nan() { f64::INFINITY } else { e }
-}
+/// The error norm of `validate` and of `coload run`'s model agreement (see [`crate::norms`]).
+pub use crate::norms::rel_err;
 
 /// The pose of weld `weld`'s body1 (the arm's last link) in the object's frame when the weld
 /// is satisfied, from MuJoCo's `eq_data = [anchor, relpos, relquat, ..]` (body semantic):

@@ -5,7 +5,7 @@
 
 use serde::Serialize;
 
-use crate::report::summary::worse;
+use crate::norms::worse;
 
 /// Largest acceptable error of every compared quantity (relative, see the
 /// [module docs](super)) and of the weld residual (m and dimensionless).
