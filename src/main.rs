@@ -175,13 +175,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Distribute { file, method, format } => {
             let (problem, settings) = spec::load(&file)?;
-            let mut d = distributor::distribute(&problem, method, &settings)
+            // Every result on a capped problem reports s*, whatever the method (the library).
+            let d = distributor::distribute(&problem, method, &settings)
                 .with_context(|| format!("{}", file.display()))?;
-            // Every result on a capped problem reports s*, whatever the method.
-            if problem.has_caps() && d.cap_scale_needed.is_none() && d.status != Status::Singular {
-                d.cap_scale_needed =
-                    distributor::distribute(&problem, Method::Balanced, &settings)?.cap_scale_needed;
-            }
             match format {
                 Format::Json => emit(&(serde_json::to_string_pretty(&d)? + "\n")),
                 Format::Table => emit(&coload::report::distribution_table(&d)),

@@ -33,7 +33,13 @@
 //! `z' = M(mu)^-1 alpha` gives the distribution `f_k = A_k^-1 z' / mu_k` (it sums to
 //! `alpha`) and `g(mu) = alpha . z' <= s* <= max_k f_k^T A_k f_k / p_k`. The bracket is
 //! returned when its relative width is within the tolerance (the balanced solve's stopping
-//! rule), otherwise `None` and the caller solves the balanced problem.
+//! rule), otherwise `None` and the caller solves the balanced problem. Both ends are valid
+//! bounds at *any* `z`, converged or not: the certificate never overstates its precision.
+//!
+//! **Every other team** (`cap_scale/team.rs`, [`scale`]): uncapped arms, zero caps,
+//! residual power `r_k > 0` (redundant arms or weights), `alpha = 0`, N = 1, all in O(N m^2)
+//! per Newton step as well. The Newton above runs on *effective* caps `c_k >= 0` (an arm with
+//! `c_k = 0` carries `f_k = 0`), which is what the outer iteration of `team.rs` needs.
 
 use nalgebra::{DefaultAllocator, DimName, OMatrix, OVector, allocator::Allocator};
 
@@ -42,12 +48,16 @@ use super::reduced::Reduced;
 use super::spd;
 use super::status::Settings;
 
+mod team;
+
+pub(crate) use team::{Scale, scale};
+
 /// `s*` with its certificate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Certified {
     /// `g(mu) <= s*`, dimensionless.
     pub lower: f64,
-    /// `max_k P_k / P_k,max >= s*` of a distribution that meets `sum f_k = alpha`: the value
+    /// `max_k P_k / P_k,max >= s*` of a distribution that meets `sum f = alpha`: the value
     /// reported as `s*` (as `balanced.rs` reports the upper end).
     pub upper: f64,
     /// Newton steps.
@@ -71,9 +81,9 @@ where
     s: OMatrix<f64, D, D>,
 }
 
-/// [`Point`] at `z` in one pass over the arms (module doc), `p_k` = `r.cap[k]`. `None` when a
-/// value is not finite.
-fn point<D: DimName>(r: &Reduced<D>, z: &OVector<f64, D>) -> Option<Point<D>>
+/// [`Point`] at `z` in one pass over the arms (module doc), `p_k` = `caps[k]` (>= 0; an arm
+/// with 0 adds nothing). `None` when a value is not finite or `h = 0`.
+fn point<D: DimName>(r: &Reduced<D>, caps: &[f64], z: &OVector<f64, D>) -> Option<Point<D>>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
@@ -82,10 +92,13 @@ where
     let mut g = OVector::<f64, D>::zeros();
     let mut s = OMatrix::<f64, D, D>::zeros();
     let mut w = OVector::<f64, D>::zeros();
-    for (ai, cap) in r.a_inv.iter().zip(&r.cap) {
+    for (ai, &cap) in r.a_inv.iter().zip(caps) {
+        if cap <= 0.0 {
+            continue;
+        }
         mat_vec(ai, z, &mut w);
         let q = z.dot(&w);
-        let e = (cap.unwrap_or(0.0) / q).sqrt();
+        let e = (cap / q).sqrt();
         h += e * q; // sqrt(p_k q_k)
         let c = e / q;
         let (gs, ws, ss, bs) = (&mut g.as_mut_slice()[..m], &w.as_slice()[..m], &mut s.as_mut_slice()[..m * m], &ai.as_slice()[..m * m]);
@@ -102,32 +115,39 @@ where
     (h.is_finite() && h > 0.0).then_some(Point { h, g, s })
 }
 
-/// `s*` by Newton on `F(z)` (module doc) when the problem is of the covered kind (every arm
-/// capped with a positive cap, `r_k = 0`, `alpha != 0`, N >= 2) and the certificate closes
-/// to `settings.tolerance`; `None` otherwise (then solve the balanced problem).
-pub(crate) fn certified<D: DimName>(r: &Reduced<D>, settings: &Settings) -> Option<Certified>
+/// The maximiser `z` of `F(z) = 2 alpha . z - h(z)^2` (module doc) for the effective caps
+/// `caps` (N entries >= 0, at least one > 0), by Newton from `start` (or from the
+/// unconstrained `z0 = M^-1 alpha` (36)), scaled to the best multiple along it. Returns the
+/// last iterate and the Newton steps; `None` when no finite iterate exists (then the caller
+/// has no certificate). A non-converged iterate is still a valid point for [`bounds`].
+fn maximiser<D: DimName>(
+    r: &Reduced<D>,
+    caps: &[f64],
+    start: Option<&OVector<f64, D>>,
+    settings: &Settings,
+) -> Option<(OVector<f64, D>, usize)>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
-    let (n, m) = (r.n_arms(), D::DIM);
-    let covered = n >= 2
-        && r.cap.iter().all(|c| c.is_some_and(|c| c > 0.0 && c.is_finite()))
-        && r.residual.iter().all(|&x| x == 0.0)
-        && r.alpha.iter().any(|&a| a != 0.0);
-    if !covered {
-        return None;
-    }
-    // Start: z0 = M^-1 alpha (36), scaled to the maximiser c = alpha . z0 / h(z0)^2 of F along
-    // it; h is homogeneous of degree 1, so h(c z) = c h(z), g(c z) = g(z), S(c z) = S(z) / c.
-    let mut m_total = OMatrix::<f64, D, D>::zeros();
-    for ai in &r.a_inv {
-        m_total += ai;
-    }
-    let mut z = r.alpha.clone();
-    if !spd::solve_spd_mut(&m_total, &mut z) {
-        return None;
-    }
-    let mut cur = point(r, &z)?;
+    let m = D::DIM;
+    let mut z = match start {
+        Some(z) => z.clone(),
+        None => {
+            // z0 = M^-1 alpha (36).
+            let mut m_total = OMatrix::<f64, D, D>::zeros();
+            for ai in &r.a_inv {
+                m_total += ai;
+            }
+            let mut z = r.alpha.clone();
+            if !spd::solve_spd_mut(&m_total, &mut z) {
+                return None;
+            }
+            z
+        }
+    };
+    // Scale to the maximiser c = alpha . z / h(z)^2 of F along z; h is homogeneous of degree
+    // 1, so h(c z) = c h(z), g(c z) = g(z), S(c z) = S(z) / c.
+    let mut cur = point(r, caps, &z)?;
     let c = r.alpha.dot(&z) / (cur.h * cur.h);
     if !(c > 0.0 && c.is_finite()) {
         return None;
@@ -153,26 +173,30 @@ where
         rhs.axpy(-cur.h, &cur.g, 1.0);
         let mut d = rhs.clone();
         if !spd::solve_spd_mut(&k_mat, &mut d) {
-            return None;
+            return Some((z, it));
         }
         let slope = 2.0 * rhs.dot(&d); // grad F . d
         if !(slope >= 0.0 && f.is_finite()) {
-            return None;
+            return Some((z, it));
         }
         it += 1;
         // Near the maximum the predicted gain F* - F ~ slope / 2 is at the round-off of F
         // (the step itself may not shrink further along the flattest direction of F, where
         // it does not change F): take the full step and stop.
         if slope <= FLAT * f.abs() {
-            z += d;
-            break;
+            let mut trial = z.clone();
+            trial += d;
+            if point(r, caps, &trial).is_some() {
+                z = trial;
+            }
+            return Some((z, it));
         }
         let mut t = 1.0;
         let mut accepted = false;
         for _ in 0..60 {
             let mut trial = z.clone();
             trial.axpy(t, &d, 1.0);
-            if let Some(next) = point(r, &trial) {
+            if let Some(next) = point(r, caps, &trial) {
                 let ft = 2.0 * r.alpha.dot(&trial) - next.h * next.h;
                 if ft >= f + ARMIJO * t * slope {
                     z = trial;
@@ -183,46 +207,102 @@ where
             }
             t *= 0.5;
         }
-        if !accepted {
-            return None;
-        }
-        if t == 1.0 && d.amax() <= STEP_TOL * z.amax() {
-            break;
-        }
-        if it >= max_it {
-            return None;
+        if !accepted || (t == 1.0 && d.amax() <= STEP_TOL * z.amax()) || it >= max_it {
+            return Some((z, it));
         }
     }
-    // Certificate at mu_k = 1 / (e_k h): M(mu) = sum_k e_k h A_k^-1 = h T, T = sum e_k A_k^-1.
+}
+
+/// The certificate at a point `z` (module doc), for the effective caps `caps` (as in
+/// [`maximiser`]) of the cap scale `t` (`caps[k] = t p_k - r_k` for the arms in the team).
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    /// `phi(mu) = alpha . z'` at `mu_k = 1 / (e_k h)` (`sum_k mu_k caps_k = 1`): a lower bound
+    /// on the smallest scale of `caps` that is feasible.
+    phi: f64,
+    /// `max_k f_k^T A_k f_k / caps_k` of the distribution `f_k = A_k^-1 z' / mu_k` (which sums
+    /// to `alpha`; arms with `caps_k = 0` carry `f_k = 0`): an upper bound on that scale.
+    load_ratio: f64,
+    /// `max_k (f_k^T A_k f_k + r_k) / p_k` of that distribution over the arms with `p_k > 0`:
+    /// an upper bound on `s*`.
+    ratio: f64,
+    /// `sum_k mu_k r_k` (meaningful when every `caps_k > 0`).
+    mu_r: f64,
+}
+
+fn bounds<D: DimName>(r: &Reduced<D>, caps: &[f64], pmax: &[f64], z: &OVector<f64, D>) -> Option<Bounds>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let (n, m) = (r.n_arms(), D::DIM);
+    // M(mu) = sum_k e_k h A_k^-1 = h T, T = sum e_k A_k^-1.
     let mut q = vec![0.0; n];
+    let mut e = vec![0.0; n];
     let mut h = 0.0;
     let mut t_mat = OMatrix::<f64, D, D>::zeros();
     let mut w = OVector::<f64, D>::zeros();
     for (k, ai) in r.a_inv.iter().enumerate() {
-        mat_vec(ai, &z, &mut w);
+        if caps[k] <= 0.0 {
+            continue;
+        }
+        mat_vec(ai, z, &mut w);
         q[k] = z.dot(&w);
-        let e = (r.cap[k].unwrap_or(0.0) / q[k]).sqrt();
-        h += e * q[k];
+        e[k] = (caps[k] / q[k]).sqrt();
+        h += e[k] * q[k];
         let (ts, bs) = (&mut t_mat.as_mut_slice()[..m * m], &ai.as_slice()[..m * m]);
+        let ek = e[k];
         spd::unroll!(j in 0..m => {
             for i in j..m {
-                ts[j * m + i] += e * bs[j * m + i];
+                ts[j * m + i] += ek * bs[j * m + i];
             }
         });
     }
     let mut zc = r.alpha.clone();
-    if !spd::solve_spd_mut(&(t_mat * h), &mut zc) {
+    if !(h.is_finite() && h > 0.0) || !spd::solve_spd_mut(&(t_mat * h), &mut zc) {
         return None;
     }
-    let lower = r.alpha.dot(&zc); // g(mu) = phi(mu) (r = 0)
-    let mut upper = 0.0f64;
-    for (ai, qk) in r.a_inv.iter().zip(&q) {
-        mat_vec(ai, &zc, &mut w);
-        // f_k^T A_k f_k / p_k = q_k(z') / (mu_k^2 p_k) = h^2 q_k(z') / q_k(z)
-        upper = upper.max(h * h * zc.dot(&w) / qk);
+    let phi = r.alpha.dot(&zc); // phi(mu)
+    let (mut load_ratio, mut ratio, mut mu_r) = (0.0f64, 0.0f64, 0.0);
+    for k in 0..n {
+        let load = if caps[k] > 0.0 {
+            mat_vec(&r.a_inv[k], &zc, &mut w);
+            // f_k^T A_k f_k = q_k(z') / mu_k^2 = (e_k h)^2 q_k(z'), and / caps_k = h^2 q_k(z') / q_k(z)
+            let lr = h * h * zc.dot(&w) / q[k];
+            load_ratio = load_ratio.max(lr);
+            let mu = 1.0 / (e[k] * h);
+            mu_r += mu * r.residual[k];
+            lr * caps[k]
+        } else {
+            0.0
+        };
+        if pmax[k] > 0.0 {
+            ratio = ratio.max((load + r.residual[k]) / pmax[k]);
+        }
     }
-    let ok = lower.is_finite() && upper.is_finite() && upper - lower <= settings.tolerance * upper;
-    ok.then_some(Certified { lower, upper, iterations: it })
+    let ok = [phi, load_ratio, ratio].iter().all(|x| x.is_finite());
+    ok.then_some(Bounds { phi, load_ratio, ratio, mu_r })
+}
+
+/// `s*` by Newton on `F(z)` (module doc) when the problem is of the covered kind (every arm
+/// capped with a positive cap, `r_k = 0`, `alpha != 0`, N >= 2) and the certificate closes
+/// to `settings.tolerance`; `None` otherwise (then solve the balanced problem).
+pub(crate) fn certified<D: DimName>(r: &Reduced<D>, settings: &Settings) -> Option<Certified>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let n = r.n_arms();
+    let covered = n >= 2
+        && r.cap.iter().all(|c| c.is_some_and(|c| c > 0.0 && c.is_finite()))
+        && r.residual.iter().all(|&x| x == 0.0)
+        && r.alpha.iter().any(|&a| a != 0.0);
+    if !covered {
+        return None;
+    }
+    let caps: Vec<f64> = r.cap.iter().map(|c| c.unwrap_or(0.0)).collect();
+    let (z, iterations) = maximiser(r, &caps, None, settings)?;
+    let b = bounds(r, &caps, &caps, &z)?;
+    let (lower, upper) = (b.phi, b.load_ratio);
+    (upper - lower <= settings.tolerance * upper).then_some(Certified { lower, upper, iterations })
 }
 
 #[cfg(test)]

@@ -59,6 +59,13 @@ pub enum InputError {
     #[error("method `{method}` refuses N = {arms} arms: {reason}")]
     TooManyArms { method: &'static str, arms: usize, reason: String },
 
+    /// The problem is larger than a documented size limit (`limits.rs`).
+    #[error(
+        "{}`{field}` has {got} {what}; the limit is {limit} (see the size limits in README, \
+         \"Problem files\"): split the team or reduce the model", arm_prefix(arm)
+    )]
+    TooLarge { arm: Option<String>, field: &'static str, got: usize, limit: usize, what: &'static str },
+
     /// A setting is out of range.
     #[error("setting `{field}` is {value}: {reason}")]
     Setting { field: &'static str, value: f64, reason: &'static str },

@@ -25,6 +25,7 @@ pub mod dual;
 pub mod ellipsoid;
 pub mod error;
 pub mod internal;
+pub mod limits;
 pub mod paper_active_set;
 pub mod problem;
 pub mod reduced;
@@ -196,6 +197,20 @@ fn solve_with(
             ),
         });
     }
+    if matches!(method, Method::Dual | Method::Balanced) && problem.n_arms() > limits::DENSE_MAX_ARMS {
+        return Err(InputError::TooManyArms {
+            method: method.as_str(),
+            arms: problem.n_arms(),
+            reason: format!(
+                "its Newton solves an N x N system ({:.1} GB for N = {}, O(N^3) time per step); \
+                 the limit is N <= {} (distributor::limits::DENSE_MAX_ARMS). Use `socp` (linear in \
+                 N), or `unconstrained` / `equal`, which report s* in linear time as well",
+                16.0 * (problem.n_arms() as f64).powi(2) / 1e9,
+                problem.n_arms(),
+                limits::DENSE_MAX_ARMS
+            ),
+        });
+    }
     let start = Instant::now();
     match problem.m() {
         1 => run::<U1>(workspace, problem, method, settings, out),
@@ -300,9 +315,11 @@ fn run<D: DimName>(
             sol.cap_scale_needed = sol.cap_scale_needed.or(b.cap_scale_needed);
             sol.notes.push(solution::BALANCED_FALLBACK_NOTE.into());
         }
-        if sol.cap_scale_needed.is_none() && settings.report_cap_scale {
-            sol.cap_scale_needed = balanced::cap_scale_with(reduced, settings, phi);
-        }
+    }
+    // Every method reports s* on a capped problem (linear in N: `cap_scale.rs`); skipped
+    // when `report_cap_scale` is false, unless the method computed it anyway.
+    if problem.has_caps() && sol.cap_scale_needed.is_none() && settings.report_cap_scale {
+        sol.cap_scale_needed = balanced::cap_scale_with(reduced, settings, phi);
     }
     if sol.cap_multipliers.len() != problem.n_arms() {
         sol.cap_multipliers.resize(problem.n_arms(), 0.0);

@@ -98,6 +98,7 @@ impl Arm {
     fn validate(&self, m: usize) -> Result<(), InputError> {
         let arm = self.name.as_str();
         let n = self.jacobian.ncols();
+        super::limits::check_joints(arm, n)?;
         if self.jacobian.nrows() != m {
             return Err(InputError::Shape {
                 arm: arm.into(),
@@ -134,6 +135,10 @@ impl Arm {
             if cap < 0.0 {
                 return Err(InputError::NegativeCap { arm: arm.into(), value: cap });
             }
+            // Bounded as every other magnitude: a cap of 1e300 would swamp the others' in the
+            // solvers' sums (THEORY.md case 2 adds P_k,max across arms). Omit a cap that
+            // should not bind.
+            check_range(Some(arm), "power_cap", &[cap], false)?;
         }
         for (field, v) in [("torque_limit", &self.torque_limit), ("weight", &self.weight)] {
             let Some(v) = v else { continue };
@@ -227,6 +232,7 @@ impl Problem {
         if arms.is_empty() {
             return Err(InputError::NoArms);
         }
+        super::limits::check_arms(arms.len())?;
         for (k, arm) in arms.iter().enumerate() {
             arm.validate(m)?;
             if arms[..k].iter().any(|a| a.name == arm.name) {

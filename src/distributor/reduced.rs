@@ -157,6 +157,8 @@ where
             // Infinity fails as `max_condition` is finite (`Settings` checks it).
             if condition.is_nan() || condition > max_condition {
                 self.clear();
+                // NaN (0 * inf: A_k underflows while its inverse overflows) is reported as inf.
+                let condition = if condition.is_nan() { f64::INFINITY } else { condition };
                 return Err(SingularArm { arm: k, condition });
             }
             self.condition.push(condition);

@@ -410,11 +410,22 @@ pub(crate) fn finish_into<D: DimName>(
 /// The distribution reported when an arm is singular, written into `out`: no wrenches,
 /// status `singular`, `singular_arm` set, a note naming the arm.
 pub(crate) fn singular_into(problem: &Problem, method: Method, arm: usize, condition: f64, out: &mut Distribution) {
-    let note = format!(
-        "arm `{}` is singular: condition number of J W^1/2 about {condition:.3e} exceeds the limit \
-         (setting max_condition)",
-        problem.arms()[arm].name
-    );
+    // (Never NaN in a message: an A_k that underflows or overflows has no finite estimate.)
+    let condition = if condition.is_finite() { condition } else { f64::INFINITY };
+    let note = if condition.is_finite() {
+        format!(
+            "arm `{}` is singular: condition number of J W^1/2 about {condition:.3e} exceeds the limit \
+             (setting max_condition)",
+            problem.arms()[arm].name
+        )
+    } else {
+        format!(
+            "arm `{}` is singular: J W J^T is not positive definite in floating point (its condition \
+             number is not finite: rank-deficient, or entries so small or large that it underflows \
+             or overflows); rescale the units or move away from the singular pose",
+            problem.arms()[arm].name
+        )
+    };
     no_answer_into(problem, method, Status::Singular, 0, &mut vec![note], out);
     out.singular_arm = Some((arm, condition));
 }

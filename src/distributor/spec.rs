@@ -90,6 +90,12 @@ impl ProblemSpec {
     /// [`InputError`] naming the arm and field.
     pub fn to_problem(&self) -> Result<Problem, InputError> {
         let m = self.object_wrench.len();
+        // Sizes first, before anything of the problem's size is allocated.
+        super::limits::check_arms(self.arms.len())?;
+        for (k, a) in self.arms.iter().enumerate() {
+            let name = a.name.clone().unwrap_or_else(|| format!("a{k}"));
+            super::limits::check_joints(&name, a.jacobian.first().map_or(0, Vec::len))?;
+        }
         let mut arms = Vec::with_capacity(self.arms.len());
         for (k, a) in self.arms.iter().enumerate() {
             let name = a.name.clone().unwrap_or_else(|| format!("a{k}"));

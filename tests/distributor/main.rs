@@ -7,6 +7,7 @@ mod common;
 
 mod agreement;
 mod balanced;
+mod cap_scale;
 mod closed_form;
 mod conic;
 mod distributor_reuse;

@@ -162,11 +162,17 @@ pub(crate) fn cap_scale_with<D: DimName>(r: &Reduced<D>, settings: &Settings, ev
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
-    // The m-dimensional certificate (`cap_scale.rs`) when it covers the problem: the same
-    // s* to the tolerance, without the N-dimensional Newton.
-    if let Some(c) = crate::distributor::cap_scale::certified(r, settings) {
-        return Some(c.upper);
+    use crate::distributor::cap_scale::{Scale, scale};
+    // The m-dimensional certificate (`cap_scale.rs`, every kind of team): the same s* to the
+    // tolerance, linear in N. The N-dimensional balanced Newton only when it fails, and only
+    // up to `DENSE_MAX_ARMS` arms (its memory and time grow as N^2 and N^3).
+    match scale(r, settings) {
+        Scale::NoCaps | Scale::Infinite => None,
+        Scale::Finite(c) => Some(c.upper),
+        Scale::Failed if r.n_arms() <= crate::distributor::limits::DENSE_MAX_ARMS => {
+            ev.ensure(r.n_arms());
+            solve_with(r, settings, ev, None).and_then(|b| b.scale.is_finite().then_some(b.scale))
+        }
+        Scale::Failed => None,
     }
-    ev.ensure(r.n_arms());
-    solve_with(r, settings, ev, None).and_then(|b| b.scale.is_finite().then_some(b.scale))
 }
