@@ -18,7 +18,7 @@
 //! Ellipsoids (1)-(20) and (28): `ellipsoid.rs`. Internal wrenches: `internal.rs`.
 
 pub mod balanced;
-mod cap_scale;
+pub(crate) mod cap_scale;
 pub mod closed_form;
 pub mod conic;
 pub mod dual;
@@ -95,7 +95,8 @@ thread_local! {
 ///   arm's joint count changes.
 ///
 /// With the same N, m and joint counts as the previous call, `unconstrained` and `equal`
-/// allocate nothing (apart from active-set names and notes that did not exist before);
+/// allocate nothing (apart from active-set names and notes that did not exist before; on a
+/// capped problem with [`Settings::report_cap_scale`] true, the O(N) scratch of `s*`);
 /// `dual` and `balanced` still allocate their small per-solve vectors, `paper` and `socp`
 /// their whole solver state, all reusing the reduction and the result. Memory is kept at the
 /// largest N seen. `Send`, not `Sync`: one per thread.

@@ -232,10 +232,12 @@ fn dual_infeasible_returns_the_balanced_distribution() {
 }
 
 /// Once a `Distributor` has solved a problem of the same shape (N, m, joint counts), the
-/// closed-form methods allocate nothing, with or without caps.
+/// closed-form methods allocate nothing, with or without caps, when `report_cap_scale` is
+/// false (the run loop between recorded ticks; with it true, a capped problem's s* is
+/// computed, whose O(N) scratch is allocated per solve).
 #[test]
 fn warm_closed_form_solves_do_not_allocate() {
-    let mut solver = Distributor::new(Settings::default()).unwrap();
+    let mut solver = Distributor::new(Settings { report_cap_scale: false, ..Settings::default() }).unwrap();
     let shapes = [random_problem(30, 3, 6, 6), random_problem(31, 64, 6, 6), random_problem(32, 5, 3, 4)];
     for p in &shapes {
         let other = random_problem(33, p.n_arms(), p.m(), p.arms()[0].joints());

@@ -7,11 +7,13 @@ mod common;
 
 mod agreement;
 mod balanced;
+mod bounds;
 mod cap_scale;
 mod closed_form;
 mod conic;
 mod distributor_reuse;
 mod dual;
+mod feasibility_edge;
 mod ellipsoid;
 mod input_errors;
 mod paper_active_set;

@@ -11,6 +11,7 @@ use super::assembly::{Form, Mode, build, force_scale};
 use super::diagnosis::{diagnose_failure, diagnose_infeasible, failed, infeasible_empty};
 use super::polish::{KktPoint, polish};
 use super::solver::Outcome;
+use crate::distributor::cap_scale::{self, Scale};
 use crate::distributor::problem::Problem;
 use crate::distributor::reduced::Reduced;
 use crate::distributor::solution::ReducedSolution;
@@ -56,6 +57,18 @@ where
         s.notes.extend(negative);
         s.notes
             .push("caps are infeasible by themselves (no solve needed)".into());
+        return s;
+    }
+
+    // The caps alone decide infeasibility when s* (`cap_scale.rs`, certified to the
+    // tolerance) exceeds 1 + tol, as for every capped method (torque limits only shrink the
+    // feasible set). Clarabel's own decision near s* = 1 is at its accuracy, ~1e-8.
+    if let Scale::Finite(c) = cap_scale::scale(r, settings)
+        && c.lower > 1.0 + settings.tolerance
+    {
+        let mut s = infeasible_empty(n_arms, 0);
+        s.cap_scale_needed = Some(c.upper);
+        s.notes.push(format!("caps are infeasible by themselves: s* = {:.12} > 1 + tolerance (no solve needed)", c.upper));
         return s;
     }
 

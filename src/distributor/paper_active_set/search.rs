@@ -5,6 +5,7 @@ use nalgebra::{DefaultAllocator, DimName, OVector, allocator::Allocator};
 
 use super::newton::{Newton, Root, solve_subset};
 use super::null_space::{NullSpace, Point};
+use crate::distributor::cap_scale::{self, Scale};
 use crate::distributor::reduced::Reduced;
 use crate::distributor::solution::ReducedSolution;
 use crate::distributor::status::{Settings, Status};
@@ -62,6 +63,27 @@ where
             r.cap[i].unwrap_or(0.0)
         ));
         return out;
+    }
+    // Feasibility is decided by s* (`cap_scale.rs`, certified to the tolerance), as by every
+    // capped method: infeasible iff its certified lower bound exceeds 1 + tol. (The search
+    // alone accepts roots at the floating-point floor, up to sqrt(tol) relative, which let
+    // s* up to 1 + 5e-6 pass as optimal.)
+    match cap_scale::scale(r, settings) {
+        Scale::Finite(c) if c.lower > 1.0 + tol => {
+            out.status = Status::Infeasible;
+            out.f.clear();
+            out.cap_scale_needed = Some(c.upper);
+            out.notes.push(format!("paper: s* = {:.12} > 1 + tolerance: no subset can pass step 4, search skipped", c.upper));
+            return out;
+        }
+        Scale::Infinite => {
+            out.status = Status::Infeasible;
+            out.f.clear();
+            out.notes.push("paper: no cap scale suffices (s* infinite): search skipped".into());
+            return out;
+        }
+        Scale::Finite(c) => out.cap_scale_needed = Some(c.upper),
+        Scale::NoCaps | Scale::Failed => {}
     }
     let capped: Vec<usize> = (0..n).filter(|&i| r.cap[i].is_some()).collect();
     let solver = Newton { ns: &ns, scale: &scale, tol, max_iterations: settings.max_iterations };
