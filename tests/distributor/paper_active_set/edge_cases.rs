@@ -15,7 +15,8 @@ use super::{assert_infeasible, paper, solve};
 // ---------------------------------------------------------------------------------------------
 
 /// Three identical arms `J = I`, caps 1 each, `|w| = 9.81 > 3 sqrt(1)`: no distribution
-/// meets the caps (`|sum f| <= sum |f| <= 3`).
+/// meets the caps (`|sum f| <= sum |f| <= 3`). `s* = (9.81 / 3)^2` decides it before the
+/// search (issue 9: the search alone accepted roots at its floating-point floor).
 #[test]
 fn infeasible_identical_arms() {
     let arms: Vec<Arm> = (0..3)
@@ -23,7 +24,9 @@ fn infeasible_identical_arms() {
         .collect();
     let p = Problem::new(DVector::from_vec(vec![0.0, 9.81, 0.0]), arms).unwrap();
     let notes = assert_infeasible(&p);
-    assert!(notes.iter().any(|s| s.contains("no subset passed") && s.contains("8 subsets")), "{notes:?}");
+    assert!(notes.iter().any(|s| s.contains("s* = 10.69290000") && s.contains("search skipped")), "{notes:?}");
+    let d = solve(&p, Method::Paper);
+    assert_relative_eq!(d.cap_scale_needed.unwrap(), (9.81f64 / 3.0).powi(2), max_relative = 1e-12);
 }
 
 /// A redundant arm whose bias has a part no grasp wrench can cancel (`r_k = 25 > cap = 10`):
