@@ -258,7 +258,7 @@ where
         });
     }
     let mut zc = r.alpha.clone();
-    if !(h.is_finite() && h > 0.0) || !spd::solve_spd_mut(&(t_mat * h), &mut zc) {
+    if !h.is_finite() || h <= 0.0 || !spd::solve_spd_mut(&(t_mat * h), &mut zc) {
         return None;
     }
     let phi = r.alpha.dot(&zc); // phi(mu)

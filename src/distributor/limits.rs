@@ -7,8 +7,10 @@
 //! | [`DENSE_MAX_ARMS`] | 2,048 arms for `dual` and `balanced` | their Newton solves an N x N system: `16 N^2` bytes (64 MB at the limit) and `O(N^3)` per step |
 //! | [`crate::distributor::Settings::paper_max_arms`] | 12 by default | `paper` visits up to `2^N` subsets |
 //!
-//! `unconstrained`, `equal` and `socp` are linear in N in memory, and so is `s*`
-//! (`cap_scale.rs`), whatever the method.
+//! `unconstrained` and `equal` are linear in N in time and memory, and so is `s*`
+//! (`cap_scale.rs`), whatever the method. `socp` builds no dense N x N matrix (Clarabel's
+//! sparse KKT system); past `DENSE_MAX_ARMS` an infeasible capped problem reports `s*`
+//! without the balanced distribution (a dense solve).
 
 use super::error::InputError;
 

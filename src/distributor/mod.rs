@@ -204,8 +204,8 @@ fn solve_with(
             arms: problem.n_arms(),
             reason: format!(
                 "its Newton solves an N x N system ({:.1} GB for N = {}, O(N^3) time per step); \
-                 the limit is N <= {} (distributor::limits::DENSE_MAX_ARMS). Use `socp` (linear in \
-                 N), or `unconstrained` / `equal`, which report s* in linear time as well",
+                 the limit is N <= {} (distributor::limits::DENSE_MAX_ARMS). Use `socp` (sparse), \
+                 or `unconstrained` / `equal`, which report s* in linear time as well",
                 16.0 * (problem.n_arms() as f64).powi(2) / 1e9,
                 problem.n_arms(),
                 limits::DENSE_MAX_ARMS
@@ -303,8 +303,20 @@ fn run<D: DimName>(
     // Infeasible policy (shared by every capped method): report s* and return the balanced
     // distribution, the one that overloads the caps least. `dual` computes it on its own (it
     // needs s* anyway) and returns it with status infeasible; the others leave `f` empty.
-    if problem.has_caps() && method.enforces_caps() {
-        if sol.status == Status::Infeasible && sol.f.is_empty() {
+    if problem.has_caps() && method.enforces_caps() && sol.status == Status::Infeasible && sol.f.is_empty() {
+        if problem.n_arms() > limits::DENSE_MAX_ARMS {
+            // The balanced distribution is a dense N x N solve: past the limit, s* only.
+            sol.notes.push(format!(
+                "infeasible; the balanced distribution is not computed for N > {} arms (dense N x N \
+                 solve): s* only",
+                limits::DENSE_MAX_ARMS
+            ));
+            let star = sol.cap_scale_needed.or_else(|| balanced::cap_scale_with(reduced, settings, phi));
+            solution::no_answer_into(problem, method, Status::Infeasible, sol.iterations, &mut sol.notes, out);
+            out.cap_scale_needed = star.filter(|s| s.is_finite());
+            return;
+        }
+        {
             let b = balanced::balanced_with(reduced, settings, phi);
             if b.f.len() != problem.n_arms() {
                 sol.notes.extend(b.notes);

@@ -123,14 +123,14 @@ where
             // Regime (b): does the team without J (the arms at ratio rho) meet ratio rho?
             tried_b = true;
             caps_at(rho, rho * (1.0 - tol), &mut caps);
-            if caps.iter().any(|&c| c > 0.0) {
-                if let Some((zb, it)) = maximiser(r, &caps, None, settings) {
-                    iterations += it;
-                    if let Some(b) = bounds(r, &caps, &pmax, &zb) {
-                        upper = upper.min(b.ratio);
-                        if upper - lower <= tol * upper {
-                            return Scale::Finite(Certified { lower, upper, iterations });
-                        }
+            if caps.iter().any(|&c| c > 0.0)
+                && let Some((zb, it)) = maximiser(r, &caps, None, settings)
+            {
+                iterations += it;
+                if let Some(b) = bounds(r, &caps, &pmax, &zb) {
+                    upper = upper.min(b.ratio);
+                    if upper - lower <= tol * upper {
+                        return Scale::Finite(Certified { lower, upper, iterations });
                     }
                 }
             }
