@@ -18,13 +18,14 @@
 //! Ellipsoids (1)-(20) and (28): `ellipsoid.rs`. Internal wrenches: `internal.rs`.
 
 pub mod balanced;
-mod cap_scale;
+pub(crate) mod cap_scale;
 pub mod closed_form;
 pub mod conic;
 pub mod dual;
 pub mod ellipsoid;
 pub mod error;
 pub mod internal;
+pub mod limits;
 pub mod paper_active_set;
 pub mod problem;
 pub mod reduced;
@@ -94,7 +95,8 @@ thread_local! {
 ///   arm's joint count changes.
 ///
 /// With the same N, m and joint counts as the previous call, `unconstrained` and `equal`
-/// allocate nothing (apart from active-set names and notes that did not exist before);
+/// allocate nothing (apart from active-set names and notes that did not exist before; on a
+/// capped problem with [`Settings::report_cap_scale`] true, the O(N) scratch of `s*`);
 /// `dual` and `balanced` still allocate their small per-solve vectors, `paper` and `socp`
 /// their whole solver state, all reusing the reduction and the result. Memory is kept at the
 /// largest N seen. `Send`, not `Sync`: one per thread.
@@ -196,6 +198,20 @@ fn solve_with(
             ),
         });
     }
+    if matches!(method, Method::Dual | Method::Balanced) && problem.n_arms() > limits::DENSE_MAX_ARMS {
+        return Err(InputError::TooManyArms {
+            method: method.as_str(),
+            arms: problem.n_arms(),
+            reason: format!(
+                "its Newton solves an N x N system ({:.1} GB for N = {}, O(N^3) time per step); \
+                 the limit is N <= {} (distributor::limits::DENSE_MAX_ARMS). Use `socp` (sparse), \
+                 or `unconstrained` / `equal`, which report s* in linear time as well",
+                16.0 * (problem.n_arms() as f64).powi(2) / 1e9,
+                problem.n_arms(),
+                limits::DENSE_MAX_ARMS
+            ),
+        });
+    }
     let start = Instant::now();
     match problem.m() {
         1 => run::<U1>(workspace, problem, method, settings, out),
@@ -287,8 +303,20 @@ fn run<D: DimName>(
     // Infeasible policy (shared by every capped method): report s* and return the balanced
     // distribution, the one that overloads the caps least. `dual` computes it on its own (it
     // needs s* anyway) and returns it with status infeasible; the others leave `f` empty.
-    if problem.has_caps() && method.enforces_caps() {
-        if sol.status == Status::Infeasible && sol.f.is_empty() {
+    if problem.has_caps() && method.enforces_caps() && sol.status == Status::Infeasible && sol.f.is_empty() {
+        if problem.n_arms() > limits::DENSE_MAX_ARMS {
+            // The balanced distribution is a dense N x N solve: past the limit, s* only.
+            sol.notes.push(format!(
+                "infeasible; the balanced distribution is not computed for N > {} arms (dense N x N \
+                 solve): s* only",
+                limits::DENSE_MAX_ARMS
+            ));
+            let star = sol.cap_scale_needed.or_else(|| balanced::cap_scale_with(reduced, settings, phi));
+            solution::no_answer_into(problem, method, Status::Infeasible, sol.iterations, &mut sol.notes, out);
+            out.cap_scale_needed = star.filter(|s| s.is_finite());
+            return;
+        }
+        {
             let b = balanced::balanced_with(reduced, settings, phi);
             if b.f.len() != problem.n_arms() {
                 sol.notes.extend(b.notes);
@@ -300,9 +328,11 @@ fn run<D: DimName>(
             sol.cap_scale_needed = sol.cap_scale_needed.or(b.cap_scale_needed);
             sol.notes.push(solution::BALANCED_FALLBACK_NOTE.into());
         }
-        if sol.cap_scale_needed.is_none() && settings.report_cap_scale {
-            sol.cap_scale_needed = balanced::cap_scale_with(reduced, settings, phi);
-        }
+    }
+    // Every method reports s* on a capped problem (linear in N: `cap_scale.rs`); skipped
+    // when `report_cap_scale` is false, unless the method computed it anyway.
+    if problem.has_caps() && sol.cap_scale_needed.is_none() && settings.report_cap_scale {
+        sol.cap_scale_needed = balanced::cap_scale_with(reduced, settings, phi);
     }
     if sol.cap_multipliers.len() != problem.n_arms() {
         sol.cap_multipliers.resize(problem.n_arms(), 0.0);
