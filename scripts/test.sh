@@ -6,5 +6,6 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/install_mujoco.sh
 # The independent MCAP reader (Python's mcap + jsonschema) used by the recording tests.
 scripts/install_pytools.sh
-cargo test --locked --no-default-features
+cargo build --locked --no-default-features --lib   # the pure library alone: no MuJoCo, no CLI crates
+cargo test --locked --no-default-features --features cli
 cargo test --locked

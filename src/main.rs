@@ -154,9 +154,8 @@ fn parse_method(s: &str) -> Result<Method, String> {
     s.parse()
 }
 
-/// mimalloc instead of glibc's malloc: with recording on, the loop hands owned messages to the
-/// writer thread, which frees them; glibc's cross-thread frees and consolidation took ~5 % of
-/// the loop's time (perf), about half of what recording cost the loop.
+/// mimalloc instead of the system allocator: with recording on, the loop hands owned messages
+/// to the writer thread, which frees them, and mimalloc's cross-thread frees are cheap.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
@@ -339,7 +338,7 @@ fn run_experiment(
     let progress: Option<Box<dyn FnMut(usize, usize)>> = bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize)>);
     let mut mcap = plan.experiment.spec.record.mcap.then(|| coload::sim::run::McapObserver::new(plan.out_dir.join("run.mcap")));
     let observer = mcap.as_mut().map(|m| m as &mut dyn coload::sim::run::Observer);
-    let mut summary = run(&plan, observer, RunOptions { stop: Some(stop.clone()), progress })?;
+    let mut summary = run(&plan, observer, RunOptions { interrupt: Some(stop.clone()), progress })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

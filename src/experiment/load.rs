@@ -264,20 +264,29 @@ impl Experiment {
 
     fn check_arm(&self, name: &str, a: &ArmSettings) -> Result<(), ExperimentError> {
         let field = |k: &str| format!("arms.{name}.{k}");
+        let max = crate::distributor::MAX_MAGNITUDE;
         if let Some(c) = a.power_cap
-            && !(c.is_finite() && c >= 0.0)
+            && !(c.is_finite() && (0.0..=max).contains(&c))
         {
-            return Err(self.invalid(field("power_cap"), format!("is {c}; a power cap must be finite and >= 0")));
+            return Err(self.invalid(
+                field("power_cap"),
+                format!("is {}; a power cap must be finite, >= 0 and at most {max:e} (leave it out for an arm without a cap)", short(c)),
+            ));
         }
-        for (key, v) in [("torque_limit", &a.torque_limit), ("weight", &a.weight)] {
+        for (key, v, lo) in [("torque_limit", &a.torque_limit, 0.0), ("weight", &a.weight, 1.0 / max)] {
             if let Some(v) = v
-                && let Some(bad) = v.values().iter().find(|x| !(x.is_finite() && **x > 0.0))
+                && let Some(bad) = v.values().iter().find(|x| !(x.is_finite() && **x > 0.0 && **x >= lo && **x <= max))
             {
-                return Err(self.invalid(field(key), format!("contains {bad}; every entry must be finite and > 0")));
+                return Err(self.invalid(field(key), format!("contains {}; every entry must be finite, > 0 and within [{lo:e}, {max:e}]", short(*bad))));
             }
         }
         Ok(())
     }
+}
+
+/// `x` for a message: plain in [1e-4, 1e6), else in scientific notation.
+fn short(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) || !x.is_finite() { format!("{x}") } else { format!("{x:e}") }
 }
 
 /// Why `name` is not one path component (`runs/<name>` must stay inside `runs/`).

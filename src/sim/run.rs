@@ -131,7 +131,7 @@ pub trait Observer {
 pub struct RunOptions {
     /// Set to a signal number (2 SIGINT, 15 SIGTERM, 1 SIGHUP; any nonzero value) by a
     /// signal handler: the run stops after the current step as `interrupted`, naming it.
-    pub stop: Option<Arc<AtomicUsize>>,
+    pub interrupt: Option<Arc<AtomicUsize>>,
     /// Called with (step, total) about every 1 % of the run.
     pub progress: Option<Box<dyn FnMut(usize, usize)>>,
 }
@@ -181,11 +181,11 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     // internal wrenches are skipped (they are recorded only); the third gives s* where the
     // method did not and a cap was exceeded (`account.rs`).
     let settings = &spec.distributor.settings;
-    let quiet_settings = crate::distributor::Settings { report_cap_scale: false, report_internal_wrench: false, ..settings.clone() };
+    let between_ticks_settings = crate::distributor::Settings { report_cap_scale: false, report_internal_wrench: false, ..settings.clone() };
     let scale_settings = crate::distributor::Settings { report_cap_scale: true, report_internal_wrench: false, ..settings.clone() };
     let new = |s: crate::distributor::Settings| Distributor::new(s).map_err(|e| alloc(e.to_string()));
     let (nq, nv) = (lay.nq, lay.nv);
-    let acc = Accumulators {
+    let tally = Accumulators {
         arms: plan.arms.iter().map(|a| ArmAccumulator::new(&a.name, a.power_cap, a.torque_limit.is_some())).collect(),
         // Grows with the run past 2^20 steps (8 bytes a step).
         solve_ns: Vec::with_capacity(plan.steps.min(1 << 20)),
@@ -196,10 +196,10 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         data,
         oracle,
         ctl,
-        distributor: new(settings.clone())?,
-        quiet: new(quiet_settings)?,
-        cap_scale: new(scale_settings)?,
-        acc,
+        at_tick: new(settings.clone())?,
+        between_ticks: new(between_ticks_settings)?,
+        cap_scale_solver: new(scale_settings)?,
+        tally,
         ticks: vec![ArmTick::default(); lay.arms.len()],
         clamped: vec![false; lay.arms.len()],
         qacc_cmd: vec![0.0; nv],
@@ -210,37 +210,37 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         steps_done: 0,
     };
     let weld_tc = actuate::weld_time_constant(scene);
-    let mut stop: Option<Stop> = None;
+    let mut halted: Option<Stop> = None;
     if let Some(obs) = observer.as_deref_mut()
         && let Err(e) = obs.start(plan, &s.data)
     {
-        stop = Some(finish::recording_stop(&*e, 0, "recording could not start".into()));
+        halted = Some(finish::recording_stop(&*e, 0, "recording could not start".into()));
     }
     // Settle: the welds take up the load before the run (see `step.rs`); then the clock
     // restarts at zero.
     let settle_steps = (spec.control.settle / plan.dt).round() as usize;
     for _ in 0..settle_steps {
-        if stop.is_some() {
+        if halted.is_some() {
             break;
         }
         if let Err(why) = s.step(Phase::Settle, None) {
-            stop = Some(why);
+            halted = Some(why);
         }
     }
     s.data.set_time(0.0);
     let progress_every = (plan.steps / 100).max(1);
     let wall = Instant::now();
     for step in 0..plan.steps {
-        if stop.is_some() {
+        if halted.is_some() {
             break;
         }
-        let sig = opts.stop.as_ref().map_or(0, |f| f.load(Ordering::Relaxed));
+        let sig = opts.interrupt.as_ref().map_or(0, |f| f.load(Ordering::Relaxed));
         if sig != 0 {
-            stop = Some(Stop { status: RunStatus::Interrupted, reason: format!("interrupted by {}", signal_name(sig)), step, settling: false, recording: false });
+            halted = Some(Stop { status: RunStatus::Interrupted, reason: format!("interrupted by {}", signal_name(sig)), step, settling: false, recording: false });
             break;
         }
         if let Err(why) = s.step(Phase::Run(step), observer.as_deref_mut()) {
-            stop = Some(why);
+            halted = Some(why);
             break;
         }
         if step % progress_every == 0
@@ -253,8 +253,8 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         p(s.steps_done, plan.steps);
     }
     let wall_s = wall.elapsed().as_secs_f64();
-    let recording_failed = stop.as_ref().is_some_and(|s| s.recording);
-    let mut summary = finish::summarise(&s, stop, wall_s, weld_tc);
+    let recording_failed = halted.as_ref().is_some_and(|s| s.recording);
+    let mut summary = finish::summarise(&s, halted, wall_s, weld_tc);
     if let Some(obs) = observer {
         match obs.finish(&summary) {
             Ok(files) => summary.files.extend(files),

@@ -163,3 +163,30 @@ fn stop_times_come_from_the_step_count() {
     assert!(printed.split('.').nth(1).is_none_or(|d| d.len() <= 3), "{printed} reads as a step of 1 ms");
     assert!((s.steps as f64 * 0.001 - s.sim_time_s).abs() < 1e-12);
 }
+
+#[test]
+fn every_capped_tick_records_s_star_whatever_the_method() {
+    // `unconstrained` ignores the caps, but the problem has them: /distribution carries s* at
+    // every recorded tick, as the summary does.
+    let dir = out_dir("acct_sstar");
+    let mut exp = Experiment::load(&crate::common::experiment("tri_arm_capped")).unwrap();
+    exp.spec.distributor.method = Method::Unconstrained;
+    exp.spec.duration = 0.1;
+    let plan = plan(exp, Some(&dir)).unwrap();
+    let mut obs = coload::sim::run::McapObserver::new(dir.join("run.mcap"));
+    let s = run(&plan, Some(&mut obs as &mut dyn coload::sim::run::Observer), RunOptions::default()).unwrap();
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.reason);
+    let bytes = std::fs::read(dir.join("run.mcap")).unwrap();
+    let mut seen = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/distribution" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            let sstar = v["cap_scale_needed"].as_f64().unwrap_or_else(|| panic!("no s* in {v}"));
+            assert!(sstar > 0.0 && sstar < 1.0, "feasible caps: {sstar}");
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 10, "one /distribution message per recorded tick");
+    assert!(s.caps.as_ref().unwrap().cap_scale_steps >= 10);
+}

@@ -13,7 +13,7 @@ use crate::report::accumulate::{Accumulators, over};
 use crate::sim::run_setup::RunPlan;
 
 /// Whether step `step`'s caps were infeasible; records its `s*` when known.
-pub(super) fn cap_feasibility(plan: &RunPlan, problem: &Problem, d: &Distribution, scale: &mut Distributor, step: usize, acc: &mut Accumulators) -> bool {
+pub(super) fn cap_feasibility(plan: &RunPlan, problem: &Problem, d: &Distribution, scale: &mut Distributor, step: usize, tally: &mut Accumulators) -> bool {
     if !problem.has_caps() {
         return false;
     }
@@ -25,9 +25,9 @@ pub(super) fn cap_feasibility(plan: &RunPlan, problem: &Problem, d: &Distributio
         }
     }
     if let Some(s) = s {
-        acc.push_cap_scale(s, step);
+        tally.push_cap_scale(s, step);
     }
     let infeasible = d.status == Status::Infeasible || s.is_some_and(|s| over(s, 1.0));
-    acc.infeasible_steps += usize::from(infeasible);
+    tally.infeasible_steps += usize::from(infeasible);
     infeasible
 }

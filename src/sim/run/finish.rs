@@ -51,7 +51,7 @@ pub(super) fn summarise(s: &Stepper<'_>, stop: Option<Stop>, wall_s: f64, weld_t
     let plan = s.plan;
     let spec = &plan.experiment.spec;
     let dt = plan.dt;
-    let acc = &s.acc;
+    let tally = &s.tally;
     let sim_time = steps_to_time(s.steps_done, dt);
     let (status, reason, stopped_at, settling) = match stop {
         Some(st) => (st.status, Some(st.reason), Some(if st.settling { 0.0 } else { steps_to_time(st.step, dt) }), st.settling),
@@ -77,15 +77,15 @@ pub(super) fn summarise(s: &Stepper<'_>, stop: Option<Stop>, wall_s: f64, weld_t
             ModelChoice::Mujoco => "mujoco".into(),
         },
         seed: spec.seed,
-        warnings: warnings::collect(acc, dt, spec.control.settle, weld_time_constant),
-        tracking: acc.tracking(),
-        wrench_agreement: acc.wrench_agreement(),
-        model_agreement: if mujoco_model { None } else { acc.model_agreement() },
+        warnings: warnings::collect(tally, dt, spec.control.settle, weld_time_constant),
+        tracking: tally.tracking(),
+        wrench_agreement: tally.wrench_agreement(),
+        model_agreement: if mujoco_model { None } else { tally.model_agreement() },
         model_agreement_note: model_note(plan),
-        caps: acc.caps(dt),
-        arms: acc.arm_summaries(dt),
-        total: Total { energy: acc.total_energy(dt), power_peak: (!acc.solve_ns.is_empty()).then_some(acc.total_peak) },
-        solver: acc.solver(spec.distributor.method.as_str()),
+        caps: tally.caps(dt),
+        arms: tally.arm_summaries(dt),
+        total: Total { energy: tally.total_energy(dt), power_peak: (!tally.solve_ns.is_empty()).then_some(tally.total_peak) },
+        solver: tally.solver(spec.distributor.method.as_str()),
         files: vec!["summary.json".into()],
     }
 }

@@ -16,7 +16,7 @@ use crate::norms::worse;
 use crate::report::summary::Accumulators;
 use crate::robot::Pose;
 
-/// The measurements of a recorded tick: fills `ticks`, updates `acc`, returns the stacked
+/// The measurements of a recorded tick: fills `ticks`, updates `tally`, returns the stacked
 /// wrench error and the object-wrench error.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn measure(
@@ -31,7 +31,7 @@ pub(crate) fn measure(
     pose: &Pose,
     qacc_cmd: &mut [f64],
     ticks: &mut [ArmTick],
-    acc: &mut Accumulators,
+    tally: &mut Accumulators,
 ) -> Result<(f64, f64), ControlError> {
     let lay = plan.scene.layout();
     let welds = weld_wrenches(&plan.scene, data)?;
@@ -67,8 +67,8 @@ pub(crate) fn measure(
         bias_e = worse(bias_e, tick.bias_rel_error);
     }
     let obj_e = rel_err(ctl.object_wrench.as_slice(), snap.object_wrench.as_slice());
-    acc.push_model(jac_e, bias_e, obj_e);
+    tally.push_model(jac_e, bias_e, obj_e);
     let wrench_err = if den > 0.0 { (num / den).sqrt() } else { num.sqrt() };
-    acc.wrench.push(wrench_err);
+    tally.wrench.push(wrench_err);
     Ok((wrench_err, obj_e))
 }

@@ -38,12 +38,12 @@ pub(super) struct Stepper<'p> {
     pub oracle: Oracle,
     pub ctl: Controller,
     /// The distributor at recorded ticks (s* and internal wrenches reported).
-    pub distributor: Distributor,
+    pub at_tick: Distributor,
     /// The distributor between ticks (neither reported unless the method needs them).
-    pub quiet: Distributor,
+    pub between_ticks: Distributor,
     /// The balanced solve that gives s* on steps where the method did not.
-    pub cap_scale: Distributor,
-    pub acc: Accumulators,
+    pub cap_scale_solver: Distributor,
+    pub tally: Accumulators,
     pub ticks: Vec<ArmTick>,
     pub clamped: Vec<bool>,
     pub qacc_cmd: Vec<f64>,
@@ -58,7 +58,7 @@ pub(super) struct Stepper<'p> {
 impl Stepper<'_> {
     /// One step of `phase`.
     pub(super) fn step(&mut self, phase: Phase, mut observer: Option<&mut (dyn Observer + '_)>) -> Result<(), Stop> {
-        let Stepper { plan, data, oracle, ctl, distributor, quiet, cap_scale, acc, ticks, clamped, qacc_cmd, scratch, qpos0, qvel0, warm0, steps_done } = self;
+        let Stepper { plan, data, oracle, ctl, at_tick, between_ticks, cap_scale_solver, tally, ticks, clamped, qacc_cmd, scratch, qpos0, qvel0, warm0, steps_done } = self;
         let plan: &RunPlan = plan;
         let spec = &plan.experiment.spec;
         let lay = plan.scene.layout();
@@ -66,7 +66,7 @@ impl Stepper<'_> {
             Phase::Settle => (true, 0),
             Phase::Run(i) => (false, i),
         };
-        let stop = |status: RunStatus, reason: String| Stop { status, reason, step, settling, recording: false };
+        let halt = |status: RunStatus, reason: String| Stop { status, reason, step, settling, recording: false };
         data.step1();
         let t = data.time();
         let at = if settling { "while settling".to_owned() } else { format!("at t = {} s", crate::report::summary::steps_to_time(step, plan.dt)) };
@@ -81,13 +81,13 @@ impl Stepper<'_> {
         let err = if reference_is_origin { err_o } else { pose_error(&desired_p.pose, &pose.compose(&plan.reference)) };
         let (pos_err, rot_err) = (err.fixed_rows::<3>(0).norm(), err.fixed_rows::<3>(3).norm());
         if !settling {
-            acc.position.push(pos_err);
-            acc.orientation.push(rot_err);
+            tally.position.push(pos_err);
+            tally.orientation.push(rot_err);
         }
         let div = spec.control.divergence;
         let hint = || gains_hint(&spec.control.feedback, plan.dt);
         if !(pos_err <= div.position_error_m && rot_err <= div.orientation_error_rad) {
-            return Err(stop(
+            return Err(halt(
                 RunStatus::Diverged,
                 format!(
                     "tracking error {pos_err:.3e} m / {rot_err:.3e} rad {at} past the divergence thresholds ({} m, {} rad){}",
@@ -101,7 +101,7 @@ impl Stepper<'_> {
         // has thrown the arms about is a divergence, with its cause.
         let unstable = |what: String| {
             let h = hint();
-            if h.is_empty() { stop(RunStatus::Failed, what) } else { stop(RunStatus::Diverged, format!("{what}{h}")) }
+            if h.is_empty() { halt(RunStatus::Failed, what) } else { halt(RunStatus::Diverged, format!("{what}{h}")) }
         };
         if record {
             qpos0.copy_from_slice(data.qpos());
@@ -113,31 +113,31 @@ impl Stepper<'_> {
         let problem = ctl.problem();
         let method = spec.distributor.method;
         let t0 = Instant::now();
-        let solved = if record { distributor.solve(problem, method) } else { quiet.solve(problem, method) };
+        let solved = if record { at_tick.solve(problem, method) } else { between_ticks.solve(problem, method) };
         let ns = t0.elapsed().as_nanos() as u64;
-        let d = solved.map_err(|e| stop(RunStatus::Failed, format!("distributor {at}: {e}")))?;
+        let d = solved.map_err(|e| halt(RunStatus::Failed, format!("distributor {at}: {e}")))?;
         if d.status == Status::Singular {
             let arm = d.singular_arm.map_or_else(String::new, |(k, c)| format!(": arm `{}` condition {}", plan.arms[k].name, fmt_condition(c)));
             return Err(unstable(format!("distributor singular {at}{arm}")));
         }
         if !settling {
-            acc.solve_ns.push(ns);
+            tally.solve_ns.push(ns);
             match d.status {
-                Status::IterationLimit => acc.iteration_limit_steps += 1,
-                Status::Infeasible => acc.method_infeasible_steps += 1,
+                Status::IterationLimit => tally.iteration_limit_steps += 1,
+                Status::Infeasible => tally.method_infeasible_steps += 1,
                 Status::Optimal | Status::Singular => {}
             }
             if d.status == Status::Infeasible && spec.distributor.on_infeasible == InfeasiblePolicy::Stop {
                 let s = d.cap_scale_needed.map_or_else(String::new, |s| format!(" (cap scale needed {s:.4})"));
-                return Err(stop(RunStatus::Failed, format!("caps infeasible {at}{s}; on_infeasible: stop")));
+                return Err(halt(RunStatus::Failed, format!("caps infeasible {at}{s}; on_infeasible: stop")));
             }
         }
-        let any_clamped = write_ctrl(plan, data, &d.torques, clamped).map_err(|why| stop(RunStatus::Diverged, format!("{at}, {why}")))?;
+        let any_clamped = write_ctrl(plan, data, &d.torques, clamped).map_err(|why| halt(RunStatus::Diverged, format!("{at}, {why}")))?;
         if !settling {
-            let infeasible = cap_feasibility(plan, problem, d, cap_scale, step, acc);
-            acc.clamped_steps += usize::from(any_clamped);
-            acc.push_total(d.powers.iter().sum());
-            for (k, a) in acc.arms.iter_mut().enumerate() {
+            let infeasible = cap_feasibility(plan, problem, d, cap_scale_solver, step, tally);
+            tally.clamped_steps += usize::from(any_clamped);
+            tally.push_total(d.powers.iter().sum());
+            for (k, a) in tally.arms.iter_mut().enumerate() {
                 a.push(step, ArmStep { power: d.powers[k], torque_utilisation: d.torque_utilisation[k], clamped: clamped[k] }, infeasible);
             }
         }
@@ -146,11 +146,11 @@ impl Stepper<'_> {
             *steps_done = step + 1;
         }
         if let Some(why) = mujoco_divergence(data) {
-            return Err(stop(RunStatus::Diverged, format!("{why} {at}{}", hint())));
+            return Err(halt(RunStatus::Diverged, format!("{why} {at}{}", hint())));
         }
         if record {
-            let (wrench_err, obj_err) = measure(plan, data, oracle, ctl, d, qpos0, qvel0, &accel, &pose, qacc_cmd, ticks, acc)
-                .map_err(|e| stop(RunStatus::Failed, format!("measurement {at}: {e}")))?;
+            let (wrench_err, obj_err) = measure(plan, data, oracle, ctl, d, qpos0, qvel0, &accel, &pose, qacc_cmd, ticks, tally)
+                .map_err(|e| halt(RunStatus::Failed, format!("measurement {at}: {e}")))?;
             if let Some(obs) = observer.as_deref_mut() {
                 let tick = Tick {
                     step,
