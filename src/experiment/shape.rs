@@ -73,6 +73,7 @@ const FIELDS: &[(&str, Want)] = &[
     ("trajectory.orientation.period", Want::Num("seconds")),
     ("control.null_space_damping", Want::Num("1/s")),
     ("control.settle", Want::Num("seconds")),
+    ("control.reach_check", Want::Bool),
     ("control.feedback.*.kp", Want::Num("1/s^2")),
     ("control.feedback.*.kd", Want::Num("1/s")),
     ("control.divergence.position_error_m", Want::Num("m")),

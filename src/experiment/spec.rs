@@ -314,6 +314,14 @@ pub struct ControlSpec {
     /// Default 0.05.
     #[serde(default = "default_settle")]
     pub settle: f64,
+    /// Check before the run that every arm can follow the trajectory (reach, joint ranges,
+    /// Jacobian condition; `sim::reach`). Default true.
+    #[serde(default = "default_reach_check")]
+    pub reach_check: bool,
+}
+
+fn default_reach_check() -> bool {
+    true
 }
 
 fn default_settle() -> f64 {
@@ -332,6 +340,7 @@ impl Default for ControlSpec {
             null_space_damping: default_null_damping(),
             divergence: DivergenceSpec::default(),
             settle: default_settle(),
+            reach_check: default_reach_check(),
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod controller;
 pub mod mujoco_log;
 pub mod native;
 pub mod oracle;
+pub mod reach;
 pub mod run;
 pub mod run_setup;
 pub mod scene;

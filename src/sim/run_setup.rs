@@ -270,7 +270,14 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     let visual_rate = Schedule::new(spec.record.visual_rate_hz, dt);
     let mut scene = scene;
     scene.set_timestep(dt);
-    Ok(RunPlan { experiment: exp, scene, native, arms, trajectory, start, reference, dt, steps, record_rate, visual_rate, out_dir })
+    let plan = RunPlan { experiment: exp, scene, native, arms, trajectory, start, reference, dt, steps, record_rate, visual_rate, out_dir };
+    // Every arm must follow the whole trajectory (reach, joint ranges, conditioning).
+    if plan.experiment.spec.control.reach_check
+        && let Err(f) = super::reach::check(&plan)
+    {
+        return Err(plan.experiment.invalid("trajectory", f.to_string()).into());
+    }
+    Ok(plan)
 }
 
 fn trajectory_error(exp: &Experiment, e: &TrajectoryError) -> SetupError {

@@ -7,6 +7,7 @@
 mod common;
 mod oracle_terms;
 mod oracle_welds;
+mod reach;
 mod run_accounting;
 mod run_experiments;
 mod run_mcap;
