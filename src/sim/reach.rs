@@ -7,9 +7,11 @@
 //! origin `O` follows rigidly (`T_O = T_P reference^-1`, as the loop converts `desired_p`), and
 //! arm k's grasp frame must sit at `T_O G_k`, with `G_k` the grasp frame in the object frame at
 //! keyframe `grasp` (native forward kinematics of the keyframe's joint angles). For each arm,
-//! in scene order, the inverse kinematics of that pose ([`crate::robot::ik`], all six rows or
-//! `[x, z, ry]` for planar scenes, joint limits not enforced) is warm-started from the previous
-//! sample's solution (the first from the keyframe's joint angles), and the sample fails when
+//! in scene order, the inverse kinematics of that pose (the Levenberg-Marquardt of
+//! [`crate::robot::ik`] on the lean kinematics of `reach/chain.rs`; all six rows or `[x, z, ry]`
+//! for planar scenes; joint limits not enforced) is warm-started from the previous samples'
+//! solutions extrapolated linearly (the first from the keyframe's joint angles), and the sample
+//! fails when
 //!
 //! - the IK does not reach [`POSITION_TOLERANCE`] / [`ORIENTATION_TOLERANCE`]: out of reach;
 //!   the margin is the remaining position (m) and orientation (rad) error of its best iterate

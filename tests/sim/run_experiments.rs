@@ -139,7 +139,9 @@ fn a_run_that_blows_up_stops_as_diverged() {
         .replace("position: [0.0, 0.0, 0.05], rotation_deg: [0.0, 5.0, 0.0]", "position: [0.0, 0.0, 0.10], rotation_deg: [0.0, 10.0, 0.0]");
     assert!(text.contains("0.10], rotation_deg: [0.0, 10.0"));
     let file = experiment("planar_3arm_lift");
-    let exp = Experiment::parse(&file, text).unwrap();
+    let mut exp = Experiment::parse(&file, text).unwrap();
+    // The reach check refuses this lift before the run (a0 out of reach at t = 0.91 s); run it anyway.
+    exp.spec.control.reach_check = false;
     let dir = out_dir("diverge");
     let plan = plan(exp, Some(&dir)).unwrap();
     let mut obs = McapObserver::new(dir.join("run.mcap"));
