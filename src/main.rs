@@ -305,14 +305,12 @@ fn run_experiment(
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 
     use coload::experiment::Experiment;
-    use coload::report::summary::{RunStatus, render_table};
-    use coload::sim::run::output::OutputDir;
-    use coload::sim::run::{RunOptions, run};
+    use coload::report::summary::render_table;
+    use coload::sim::run::{RunOptions, run_in_folder};
     use coload::sim::run_setup::plan;
 
     let exp = Experiment::load(file)?.with_overrides(&coload::experiment::Overrides { duration, method, set: Vec::new() })?;
     let plan = plan(exp, out.as_deref())?;
-    let out_dir = OutputDir::lock(&plan.out_dir)?;
     // SIGINT (Ctrl-C), SIGTERM (timeout, kill, Slurm, container stops) and SIGHUP stop the
     // run cleanly after the current step; a second one of the same kind while finishing
     // falls through to the default action (terminate).
@@ -335,42 +333,26 @@ fn run_experiment(
         b.set_message(plan.experiment.spec.name.clone());
         b
     });
-    let progress: Option<Box<dyn FnMut(usize, usize)>> = bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize)>);
-    let mut mcap = plan.experiment.spec.record.mcap.then(|| coload::sim::run::McapObserver::new(plan.out_dir.join("run.mcap")));
-    let observer = mcap.as_mut().map(|m| m as &mut dyn coload::sim::run::Observer);
-    let mut summary = run(&plan, observer, RunOptions { interrupt: Some(stop.clone()), progress })?;
+    let progress: Option<Box<dyn FnMut(usize, usize) + Send>> =
+        bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize) + Send>);
+    let done = run_in_folder(&plan, RunOptions { interrupt: Some(stop.clone()), progress })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    // The figures are printed whatever happens to the summary file.
-    let written = out_dir.write_summary(&summary);
-    if let Err(e) = &written {
-        summary.files.retain(|f| f != "summary.json");
-        if e.is_disk_full() {
-            summary.status = RunStatus::DiskFull;
-        }
-    }
+    // The figures are printed whatever happened to the summary file.
+    let summary = &done.summary;
     match format {
-        Format::Json => emit(&(serde_json::to_string_pretty(&summary)? + "\n")),
+        Format::Json => emit(&(serde_json::to_string_pretty(summary)? + "\n")),
         Format::Table => {
-            emit(&render_table(&summary));
-            let dir = plan.out_dir.display();
+            emit(&render_table(summary));
+            let dir = done.dir.display();
             if !summary.files.is_empty() {
                 emit(&format!("wrote {}\n", summary.files.iter().map(|f| format!("{dir}/{f}")).collect::<Vec<_>>().join(", ")));
             }
         }
     }
-    if let Err(e) = &written {
+    if let Some(e) = &done.summary_error {
         eprintln!("coload: error: {e}");
     }
-    let sig = stop.load(Ordering::Relaxed);
-    Ok(ExitCode::from(match summary.status {
-        RunStatus::Completed if strict && !summary.warnings.is_empty() => 7,
-        RunStatus::Completed if written.is_err() => 6,
-        RunStatus::Completed => 0,
-        RunStatus::Diverged => 5,
-        RunStatus::Failed => 6,
-        RunStatus::DiskFull => 8,
-        RunStatus::Interrupted => u8::try_from(128 + sig).unwrap_or(130),
-    }))
+    Ok(ExitCode::from(done.exit_code(strict, stop.load(Ordering::Relaxed))))
 }

@@ -29,12 +29,14 @@
 mod account;
 mod actuate;
 mod finish;
+mod folder;
 mod measure;
 pub mod output;
 mod record;
 pub mod schemas;
 mod step;
 
+pub use folder::{FolderRun, FolderRunError, run_in_folder};
 pub use record::{McapObserver, time_ns};
 
 pub use finish::is_disk_full;
@@ -133,7 +135,7 @@ pub struct RunOptions {
     /// signal handler: the run stops after the current step as `interrupted`, naming it.
     pub interrupt: Option<Arc<AtomicUsize>>,
     /// Called with (step, total) about every 1 % of the run.
-    pub progress: Option<Box<dyn FnMut(usize, usize)>>,
+    pub progress: Option<Box<dyn FnMut(usize, usize) + Send>>,
 }
 
 /// The name of signal `sig` for a message.

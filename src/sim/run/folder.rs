@@ -1,0 +1,73 @@
+//! A run that owns everything it writes: [`run_in_folder`] locks the plan's output folder,
+//! records `run.mcap` (and `layout.json`) when the experiment asks for it, runs, and writes
+//! `summary.json` atomically. The CLI, a study worker and the tests get the same files from
+//! this one call; [`super::run`] is the lower-level call with an observer of one's own.
+
+use std::path::PathBuf;
+
+use super::output::{OutputDir, OutputError};
+use super::{McapObserver, Observer, RunOptions, run};
+use crate::report::summary::{RunStatus, RunSummary};
+use crate::sim::run_setup::{RunPlan, SetupError};
+
+/// Why a run could not start in its folder.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FolderRunError {
+    /// The plan's resources could not be allocated.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// The output folder is in use by another run, or cannot be created.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// What [`run_in_folder`] leaves behind.
+#[derive(Debug)]
+pub struct FolderRun {
+    /// The summary, as written (its `files` list what the folder holds).
+    pub summary: RunSummary,
+    /// The output folder.
+    pub dir: PathBuf,
+    /// Why `summary.json` could not be written, if it could not (the figures are in
+    /// `summary`; a full disk also sets its status to `disk_full`).
+    pub summary_error: Option<OutputError>,
+}
+
+impl FolderRun {
+    /// The exit status `coload run` gives this run: 0 `completed` (7 with warnings when
+    /// `strict`), 5 `diverged`, 6 `failed` (or the summary could not be written), 8
+    /// `disk_full`, 128 + n `interrupted` by signal n (`signal`, 0 when unknown: 130).
+    pub fn exit_code(&self, strict: bool, signal: usize) -> u8 {
+        match self.summary.status {
+            RunStatus::Completed if strict && !self.summary.warnings.is_empty() => 7,
+            RunStatus::Completed if self.summary_error.is_some() => 6,
+            RunStatus::Completed => 0,
+            RunStatus::Diverged => 5,
+            RunStatus::Failed => 6,
+            RunStatus::DiskFull => 8,
+            RunStatus::Interrupted => u8::try_from(128 + if signal == 0 { 2 } else { signal }).unwrap_or(130),
+        }
+    }
+}
+
+/// Run `plan` in its output folder (`plan.out_dir`), writing everything there.
+///
+/// # Errors
+/// [`FolderRunError::Output`] when another run holds the folder or it cannot be created
+/// (nothing is written then); `Setup` when MuJoCo cannot allocate. Everything after the
+/// first step is a status in the summary instead.
+pub fn run_in_folder(plan: &RunPlan, opts: RunOptions) -> Result<FolderRun, FolderRunError> {
+    let out = OutputDir::lock(&plan.out_dir)?;
+    let mut mcap = plan.experiment.spec.record.mcap.then(|| McapObserver::new(out.path().join("run.mcap")));
+    let observer = mcap.as_mut().map(|m| m as &mut dyn Observer);
+    let mut summary = run(plan, observer, opts)?;
+    let summary_error = out.write_summary(&summary).err();
+    if let Some(e) = &summary_error {
+        summary.files.retain(|f| f != "summary.json");
+        if e.is_disk_full() {
+            summary.status = RunStatus::DiskFull;
+        }
+    }
+    Ok(FolderRun { summary, dir: out.path().to_owned(), summary_error })
+}
