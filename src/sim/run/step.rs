@@ -69,7 +69,8 @@ impl Stepper<'_> {
         let halt = |status: RunStatus, reason: String| Stop { status, reason, step, settling, recording: false };
         data.step1();
         let t = data.time();
-        let at = if settling { "while settling".to_owned() } else { format!("at t = {} s", crate::report::summary::steps_to_time(step, plan.dt)) };
+        // Where, for a message (built only when the step stops).
+        let at = || if settling { "while settling".to_owned() } else { format!("at t = {} s", crate::report::summary::steps_to_time(step, plan.dt)) };
         let record = !settling && plan.record_rate.is_tick(step);
         let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
         // The trajectory moves the reference point's frame P; the controller works at the body
@@ -90,7 +91,8 @@ impl Stepper<'_> {
             return Err(halt(
                 RunStatus::Diverged,
                 format!(
-                    "tracking error {pos_err:.3e} m / {rot_err:.3e} rad {at} past the divergence thresholds ({} m, {} rad){}",
+                    "tracking error {pos_err:.3e} m / {rot_err:.3e} rad {} past the divergence thresholds ({} m, {} rad){}",
+                    at(),
                     div.position_error_m,
                     div.orientation_error_rad,
                     hint()
@@ -109,16 +111,16 @@ impl Stepper<'_> {
             warm0.copy_from_slice(data.qacc_warmstart());
         }
         ctl.compute(lay, &plan.arms, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
-            .map_err(|e| unstable(format!("controller {at}: {e}")))?;
+            .map_err(|e| unstable(format!("controller {}: {e}", at())))?;
         let problem = ctl.problem();
         let method = spec.distributor.method;
         let t0 = Instant::now();
         let solved = if record { at_tick.solve(problem, method) } else { between_ticks.solve(problem, method) };
         let ns = t0.elapsed().as_nanos() as u64;
-        let d = solved.map_err(|e| halt(RunStatus::Failed, format!("distributor {at}: {e}")))?;
+        let d = solved.map_err(|e| halt(RunStatus::Failed, format!("distributor {}: {e}", at())))?;
         if d.status == Status::Singular {
             let arm = d.singular_arm.map_or_else(String::new, |(k, c)| format!(": arm `{}` condition {}", plan.arms[k].name, fmt_condition(c)));
-            return Err(unstable(format!("distributor singular {at}{arm}")));
+            return Err(unstable(format!("distributor singular {}{arm}", at())));
         }
         if !settling {
             tally.solve_ns.push(ns);
@@ -129,10 +131,10 @@ impl Stepper<'_> {
             }
             if d.status == Status::Infeasible && spec.distributor.on_infeasible == InfeasiblePolicy::Stop {
                 let s = d.cap_scale_needed.map_or_else(String::new, |s| format!(" (cap scale needed {s:.4})"));
-                return Err(halt(RunStatus::Failed, format!("caps infeasible {at}{s}; on_infeasible: stop")));
+                return Err(halt(RunStatus::Failed, format!("caps infeasible {}{s}; on_infeasible: stop", at())));
             }
         }
-        let any_clamped = write_ctrl(plan, data, &d.torques, clamped).map_err(|why| halt(RunStatus::Diverged, format!("{at}, {why}")))?;
+        let any_clamped = write_ctrl(plan, data, &d.torques, clamped).map_err(|why| halt(RunStatus::Diverged, format!("{}, {why}", at())))?;
         if !settling {
             let infeasible = cap_feasibility(plan, problem, d, cap_scale_solver, step, tally);
             tally.clamped_steps += usize::from(any_clamped);
@@ -146,11 +148,11 @@ impl Stepper<'_> {
             *steps_done = step + 1;
         }
         if let Some(why) = mujoco_divergence(data) {
-            return Err(halt(RunStatus::Diverged, format!("{why} {at}{}", hint())));
+            return Err(halt(RunStatus::Diverged, format!("{why} {}{}", at(), hint())));
         }
         if record {
             let (wrench_err, obj_err) = measure(plan, data, oracle, ctl, d, qpos0, qvel0, &accel, &pose, qacc_cmd, ticks, tally)
-                .map_err(|e| halt(RunStatus::Failed, format!("measurement {at}: {e}")))?;
+                .map_err(|e| halt(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
             if let Some(obs) = observer.as_deref_mut() {
                 let tick = Tick {
                     step,
@@ -173,14 +175,14 @@ impl Stepper<'_> {
                     object_wrench_rel_error: obj_err,
                     data,
                 };
-                obs.tick(&tick).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {at}")))?;
+                obs.tick(&tick).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {}", at())))?;
             }
         }
         if !settling
             && plan.visual_rate.is_tick(step)
             && let Some(obs) = observer
         {
-            obs.visual(t, data).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {at}")))?;
+            obs.visual(t, data).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {}", at())))?;
         }
         Ok(())
     }
