@@ -17,11 +17,15 @@
 //! A convex QP with second-order cones: one global optimum whenever it is feasible.
 //!
 //! # Scaling
-//! Clarabel's tolerances are absolute and relative to the data norms, so the problem is
-//! posed in the scaled variable `g = f / sigma` with `sigma = sqrt(P_min)`, `P_min =
-//! alpha^T M^-1 alpha` (29) the unconstrained optimum (`sigma = 1` when `P_min` is zero or
-//! not a normal number). Then the unconstrained objective is 1, and every right-hand side is
-//! a force (or torque) divided by `sigma`. Clarabel's gap (absolute and relative) and
+//! Clarabel's tolerances are absolute and relative to the data norms, so every number it sees
+//! is made O(1) whatever the units (`assembly::Scales`): forces are divided by `phi`, the
+//! largest `|f_k|` of the unconstrained optimum (36) (else `|alpha|`, else 1), powers by `pi =
+//! P_min = alpha^T M^-1 alpha` (29) (else `phi^2 max |A_k|`, else 1), each cone row by its own
+//! bound (a torque row by its limit, a cap cone by `sqrt(cap_k)`; scaling a cone by a
+//! positive number leaves it the same cone). One scale for both (`sigma = sqrt(P_min)`, as
+//! before) made the variables `f / sigma` of order `|f| / sqrt(P_min)`, 1e7 with weights of
+//! 1e-15, and a team with Jacobians of 1e14 returned wrenches missing `w_obj` by 100 %
+//! (`tests/distributor/conic/scaling.rs`). Clarabel's gap (absolute and relative) and
 //! feasibility tolerances are `max(Settings::tolerance, 1e-9)`: at 1e-10 about a third of
 //! typical capped problems end `AlmostSolved`, at 1e-9 few do. Its iteration limit is
 //! `Settings::max_iterations`; it is silent.
@@ -44,16 +48,17 @@
 //!
 //! # Cone layout of [`socp`] (Clarabel form `min 1/2 x^T P x + q^T x`, `A x + s = b`,
 //! `s` in the cone product)
-//! `x = [g_0; ...; g_{N-1}]` (N m), `P = blockdiag(2 A_k)` (upper triangle given), `q = 0`.
-//! Rows of `A` and `b`, in this order:
-//! 1. Zero cone, `m (1 + Z)` rows: `sum_k g_k = alpha / sigma` (m rows); then `g_k = 0`
+//! `x = [g_0; ...; g_{N-1}]` (N m, `g_k = f_k / phi`), `P = blockdiag(2 A_k phi^2 / pi)`
+//! (upper triangle given), `q = 0`. Rows of `A` and `b`, in this order:
+//! 1. Zero cone, `m (1 + Z)` rows: `sum_k g_k = alpha / phi` (m rows); then `g_k = 0`
 //!    (m rows) for each of the `Z` arms whose effective cap is exactly 0 (the cone
 //!    `||L_k^T g_k|| <= 0` has no interior, so it is written as the equality it is).
 //! 2. Nonnegative cone, `2 sum_{k limited} n_k` rows: for each arm with limits (in arm
-//!    order), for each joint j: `(J_k^T g_k)_j <= (limit_j - d_k,j) / sigma` (upper), then
-//!    `-(J_k^T g_k)_j <= (limit_j + d_k,j) / sigma` (lower). Omitted when no arm has limits.
+//!    order), for each joint j: `(phi / limit_j) (J_k^T g_k)_j <= 1 - d_k,j / limit_j`
+//!    (upper), then `-(phi / limit_j) (J_k^T g_k)_j <= 1 + d_k,j / limit_j` (lower). Omitted
+//!    when no arm has limits.
 //! 3. One second-order cone of dimension `m + 1` per arm with `cap_k > 0` (in arm order):
-//!    `s = (sqrt(cap_k) / sigma, L_k^T g_k)`, i.e. `||L_k^T f_k|| <= sqrt(cap_k)`, which is
+//!    `s = (1, (phi / sqrt(cap_k)) L_k^T g_k)`, i.e. `||L_k^T f_k|| <= sqrt(cap_k)`, which is
 //!    `f_k^T A_k f_k <= cap_k` (39) since `A_k = L_k L_k^T` (`L_k` = `Reduced::a_chol`).
 //!
 //! A negative effective cap (`P_k,max < r_k`) is infeasible without a solve.
@@ -66,17 +71,18 @@
 //!
 //! `2 (1 + lambda_k) A_k f_k + nu + J_k mu_k = 0`, `mu_k = mu+_k - mu-_k` (signed).
 //!
-//! Multiplying the scaled Lagrangian by `sigma^2`:
-//! - `nu = sigma z_eq` (the first m entries of `z`); `nu = -2 M^-1 alpha` when nothing binds,
-//!   as in `closed_form.rs`;
-//! - `mu_k,j = sigma (z_upper - z_lower)`: positive when the upper bound binds;
-//! - SOC `(t, u) = (sqrt(cap_k)/sigma, L_k^T g_k)` with dual `(z0, z1)`: at complementarity
-//!   `z1 = -(z0 / t) u`, so `A^T z` contributes `-L_k z1 = (z0 / t) A_k g_k`, which is
-//!   `2 lambda_k A_k g_k` for `lambda_k = z0 / (2 t) = sigma z0 / (2 sqrt(cap_k))`
-//!   (dimensionless; `z0 / (2 sqrt(cap_k))` in unscaled units). Checked numerically (unit
+//! The scaled Lagrangian times `pi` is ours, a row divided by `c` (its scale: `phi` for the
+//! balance rows, `limit_j` for a torque row) having the multiplier `pi z / c`:
+//! - `nu = (pi / phi) z_eq` (the first m entries of `z`); `nu = -2 M^-1 alpha` when nothing
+//!   binds, as in `closed_form.rs`;
+//! - `mu_k,j = pi (z_upper - z_lower) / limit_k,j`: positive when the upper bound binds;
+//! - SOC `(t, u) = (1, (phi / sqrt(cap_k)) L_k^T g_k)` with dual `(z0, z1)`: at
+//!   complementarity `z1 = -(z0 / t) u`, so `A^T z` contributes `z0 (phi^2 / cap_k) A_k g_k`,
+//!   which is `2 lambda_k (phi^2 / pi) A_k g_k` for `lambda_k = pi z0 / (2 cap_k)`
+//!   (dimensionless). Checked numerically (unit
 //!   test `raw_soc_dual_conversion`): the raw value agrees with the exact multiplier to
 //!   ~1e-6 relative (the interior-point accuracy), and with the other reading of the same
-//!   dual, `lambda = -z1.u / (2 |u|^2)`, to 1e-10. The polish then makes it exact; the
+//!   dual, `z0 = -z1.u / |u|^2`, to 1e-10. The polish then makes it exact; the
 //!   tests check stationarity to 1e-9 and the closed form `f_i = A_i^-1 M(lambda)^-1 alpha
 //!   / (1 + lambda_i)` of THEORY.md case 2 to 1e-10.
 //! - Arms with an effective cap of exactly 0 get `lambda_k = 0` and a note: `f_k = 0` is
@@ -97,8 +103,8 @@
 //!
 //! On infeasibility with torque limits present, a second, cheap solve decides the cause:
 //! minimise the common torque-limit scale `s_tau` (`|tau_k,j| <= s_tau limit_k,j`, a linear
-//! objective with the same zero, nonnegative (with `-s_tau limit / sigma` in the `s_tau`
-//! column, right-hand sides `-+ d / sigma`) and SOC rows) subject to the caps:
+//! objective with the same zero, nonnegative (with `-1` in the `s_tau` column, right-hand
+//! sides `-+ d / limit`) and SOC rows) subject to the caps:
 //! - infeasible: the caps alone are infeasible. `f` is returned empty (note "caps are
 //!   infeasible by themselves"); the dispatcher fills in the balanced distribution and `s*`
 //!   (which ignore the torque limits).
@@ -110,7 +116,7 @@
 //! Without torque limits an infeasible solve means the caps are infeasible (empty `f`).
 //!
 //! # Files
-//! - `conic/assembly.rs`: `sigma`, `d_k` and the sparse Clarabel data of the cone layout above;
+//! - `conic/assembly.rs`: the scales, `d_k` and the sparse Clarabel data of the cone layout above;
 //! - `conic/solver.rs`: Clarabel settings, the retry, the raw answer;
 //! - `conic/solve.rs`: [`socp`] and the multiplier conversion (with its unit test);
 //! - `conic/polish.rs`: the Newton polish on the active set;

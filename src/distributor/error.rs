@@ -33,7 +33,7 @@ pub enum InputError {
 
     /// A number is finite but so large (or, for weights, so small) that the solvers' products
     /// would overflow: every input is in SI units, far inside [`MAX_MAGNITUDE`].
-    #[error("{}`{field}` is {value:e}: out of range, |value| must be within {limit:e}{}", arm_prefix(arm), if *inverse { " and 1 / that (weights)" } else { "" })]
+    #[error("{}`{field}` is {value:e}: out of range, |value| must be within {limit:e}{}", arm_prefix(arm), if *inverse { " and at least 1 / that (weights, a power_cap other than 0)" } else { "" })]
     OutOfRange { arm: Option<String>, field: String, value: f64, limit: f64, inverse: bool },
 
     /// A power cap is negative.
@@ -105,9 +105,19 @@ pub(crate) fn all_finite(values: &[f64]) -> bool {
     values.iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
-/// Largest magnitude accepted for a Jacobian entry, bias, object wrench or grasp point (and
-/// the bounds `[1 / MAX_MAGNITUDE, MAX_MAGNITUDE]` of a weight): 1e15 in SI units, far beyond
-/// any robot, yet small enough that the squares and fourth powers the solvers form stay finite.
+/// Largest magnitude accepted for a Jacobian entry, bias, object wrench, grasp point, power
+/// cap or torque limit (and the bounds `[1 / MAX_MAGNITUDE, MAX_MAGNITUDE]` of a weight and of
+/// a power cap other than 0): 1e15 in SI units, far beyond any robot, yet small enough that the
+/// squares and fourth powers the solvers form stay finite.
+///
+/// What is solved at the bounds (`tests/distributor/conic/scaling.rs`,
+/// `tests/distributor/magnitudes.rs`): a team scaled as a whole (wrench and torques by 1e14,
+/// Jacobians by 1e14 with the wrench by 1e-14, weights and caps by 2e-15) is solved by `socp`,
+/// `dual` and `paper` as its unit-scale original (wrenches to 1e-7, power and `sum F_k =
+/// w_obj` to 1e-9 relative); a cap of 1e-15 gives the `s*` of a cap of 0 to 1e-8. Not
+/// guaranteed (measured, README "Problem files"): arms whose `J W J^T` differ in scale by more
+/// than about 1e9 between arms (`socp` may stop at its iteration limit, `paper` call the team
+/// infeasible or singular); `dual` solves those.
 pub const MAX_MAGNITUDE: f64 = 1e15;
 
 /// Check that every value is at most [`MAX_MAGNITUDE`] in magnitude (`inverse`: also at least

@@ -289,7 +289,9 @@ fn run<D: DimName>(
         Method::Balanced => *sol = balanced::balanced_with(reduced, settings, phi),
     }
     if sol.status == Status::Singular {
-        return solution::singular_into(problem, method, 0, f64::INFINITY, out);
+        // The reduction accepted every arm: the solver's own matrix (a sum over the team)
+        // failed, which names no arm.
+        return solution::team_singular_into(problem, method, sol.iterations, &mut sol.notes, out);
     }
     let fill_from_balanced = sol.status == Status::Infeasible
         && sol.f.is_empty()

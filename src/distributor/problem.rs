@@ -138,7 +138,9 @@ impl Arm {
             // Bounded as every other magnitude: a cap of 1e300 would swamp the others' in the
             // solvers' sums (THEORY.md case 2 adds P_k,max across arms). Omit a cap that
             // should not bind.
-            check_range(Some(arm), "power_cap", &[cap], false)?;
+            // A positive cap is at least 1 / MAX_MAGNITUDE (1e-300 made `dual` and
+            // `balanced` report s* 6 % off); exactly 0 is allowed (the arm carries nothing).
+            check_range(Some(arm), "power_cap", &[cap], cap != 0.0)?;
         }
         for (field, v) in [("torque_limit", &self.torque_limit), ("weight", &self.weight)] {
             let Some(v) = v else { continue };
@@ -154,9 +156,9 @@ impl Arm {
             if let Some(index) = v.iter().position(|x| *x <= 0.0) {
                 return Err(InputError::NotPositive { arm: arm.into(), field, index, value: v[index] });
             }
-            if field == "weight" {
-                check_range(Some(arm), field, v.as_slice(), true)?;
-            }
+            // Weights within [1 / MAX_MAGNITUDE, MAX_MAGNITUDE], torque limits at most
+            // MAX_MAGNITUDE (entry `torque_limit[j]` names the joint).
+            check_range(Some(arm), field, v.as_slice(), field == "weight")?;
         }
         if let Some(p) = &self.grasp_point {
             let want = grasp_point_len(m);

@@ -130,7 +130,8 @@ pub struct Distribution {
     pub internal_wrench_norm: Vec<f64>,
     /// Largest `|tau_k,j| / limit_k,j` per arm (`None`: no limits).
     pub torque_utilisation: Vec<Option<f64>>,
-    /// Index of the singular arm and its condition number, when the status is `singular`.
+    /// Index of the singular arm and its condition number, when the status is `singular`
+    /// because of one arm; `None` when the team as a whole is singular (the note says so).
     pub singular_arm: Option<(usize, f64)>,
     /// Iteration count of the method.
     pub iterations: usize,
@@ -428,6 +429,26 @@ pub(crate) fn singular_into(problem: &Problem, method: Method, arm: usize, condi
     };
     no_answer_into(problem, method, Status::Singular, 0, &mut vec![note], out);
     out.singular_arm = Some((arm, condition));
+}
+
+/// Status `singular` from the solver itself, after every arm passed the reduction: the
+/// team's combined matrix (`M = sum_k A_k^-1`, or `B^T Q B` of `paper`) is not positive
+/// definite in floating point, which no single arm causes. `singular_arm` is `None`; the note
+/// says so and keeps the solver's notes. Written into `out` (every field).
+pub(crate) fn team_singular_into(
+    problem: &Problem,
+    method: Method,
+    iterations: usize,
+    notes: &mut Vec<String>,
+    out: &mut Distribution,
+) {
+    notes.push(format!(
+        "the team is singular for `{method}`: every arm's J W J^T is positive definite, but the \
+         solver's matrix summed over the arms is not in floating point (arms whose J W J^T differ \
+         in scale by many orders of magnitude); no single arm is to blame: rescale the units"
+    ));
+    no_answer_into(problem, method, Status::Singular, iterations, notes, out);
+    out.singular_arm = None;
 }
 
 /// A distribution without wrenches (a solver that produced no iterate), written into `out`

@@ -15,3 +15,4 @@ mod exact;
 mod feasibility;
 mod helpers;
 mod random;
+mod scaling;

@@ -16,4 +16,5 @@ mod dual;
 mod feasibility_edge;
 mod ellipsoid;
 mod input_errors;
+mod magnitudes;
 mod paper_active_set;

@@ -1,8 +1,8 @@
-//! Problem assembly: the scale `sigma`, the torque offsets `d_k`, and the sparse Clarabel
-//! data (`P`, `q`, `A`, `b`, cones) of [`build`] in the layout of the module documentation
-//! of `conic.rs` ("Cone layout of `socp`"). Variables are the scaled reduced forces
-//! `g_k = f_k / sigma` (m each, `[force; moment] / sigma`), stacked in arm order, plus one
-//! dimensionless scale variable for the feasibility formulations.
+//! Problem assembly: the scales ([`Scales`], and `sigma` of the `s*` oracle), the torque
+//! offsets `d_k`, and the sparse Clarabel data (`P`, `q`, `A`, `b`, cones) of [`build`] in
+//! the layout of the module documentation of `conic.rs` ("Cone layout of `socp`"). Variables
+//! are the scaled reduced forces `g_k = f_k / phi` (m each, dimensionless), stacked in arm
+//! order, plus one dimensionless scale variable for the feasibility formulations.
 
 use clarabel::solver::{
     SupportedConeT,
@@ -66,7 +66,7 @@ impl Rows {
     }
 }
 
-/// Append the zero cone of the object balance, `sum_k g_k = alpha / sigma` (26), (30), with
+/// Append the zero cone of the object balance, `sum_k g_k = alpha / sigma` (26), (30) (`sigma` the force scale), with
 /// the stacked scaled forces `g_k` in columns `k m .. (k + 1) m`, and `g_k = 0` for every arm
 /// in `zero_arms` (caps of exactly 0).
 pub(super) fn push_balance_rows<D: DimName>(rows: &mut Rows, r: &Reduced<D>, sigma: f64, zero_arms: &[usize])
@@ -90,7 +90,8 @@ where
     rows.cones.push(ZeroConeT(m * (1 + zero_arms.len())));
 }
 
-/// Append the m rows `sign * L_k^T g_k` (row i: `sum_{j >= i} L_k[j, i] g_k,j`).
+/// Append the m rows `sign * L_k^T g_k` (row i: `sum_{j >= i} L_k[j, i] g_k,j`); `sign` is
+/// any factor (the per-cone normalisation of [`build`]).
 pub(super) fn push_chol_rows<D: DimName>(rows: &mut Rows, r: &Reduced<D>, k: usize, sign: f64)
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
@@ -134,8 +135,35 @@ where
     if s.is_normal() { s } else { 1.0 }
 }
 
-/// The formulation of the module documentation (`Mode::Power`), or its torque-scale variant.
-pub(super) fn build<D: DimName>(problem: &Problem, r: &Reduced<D>, sigma: f64, mode: Mode) -> Form
+/// The scales of the `socp` formulations (module documentation of `conic.rs`, "Scaling"):
+/// forces are divided by `force` (N or N m, the largest unconstrained `|f_k|`), powers by
+/// `power` (the unconstrained optimum `P_min` (29), in power units), so that the data Clarabel
+/// sees are O(1) whatever the units. Both are positive normal numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Scales {
+    pub(super) force: f64,
+    pub(super) power: f64,
+}
+
+/// [`Scales`] of `r`: `force = max_k |f_k|` of the unconstrained optimum (36) (else `|alpha|`,
+/// else 1); `power = P_min` (29) (else `force^2 max_k max |A_k|`, else 1).
+pub(super) fn scales<D: DimName>(r: &Reduced<D>) -> Scales
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let u = closed_form::unconstrained(r);
+    let solved = u.f.len() == r.n_arms();
+    let largest = if solved { u.f.iter().map(|f| f.norm()).fold(0.0, f64::max) } else { 0.0 };
+    let force = [largest, r.alpha.norm()].into_iter().find(|v| v.is_normal()).unwrap_or(1.0);
+    let p_min: f64 = if solved { u.f.iter().enumerate().map(|(k, f)| r.load(k, f)).sum() } else { 0.0 };
+    let a_max = r.a.iter().flat_map(|a| a.iter().map(|v| v.abs())).fold(0.0, f64::max);
+    let power = [p_min, force * force * a_max].into_iter().find(|v| v.is_normal()).unwrap_or(1.0);
+    Scales { force, power }
+}
+
+/// The formulation of the module documentation (`Mode::Power`), or its torque-scale variant,
+/// in the scales `sc`.
+pub(super) fn build<D: DimName>(problem: &Problem, r: &Reduced<D>, sc: Scales, mode: Mode) -> Form
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
@@ -147,11 +175,13 @@ where
     let mut soc_row = vec![None; n_arms];
     let mut torque_row = vec![None; n_arms];
 
-    // 1. Zero cone: sum_k g_k = alpha / sigma (26), (30); g_k = 0 for zero caps.
+    let phi = sc.force;
+    // 1. Zero cone: sum_k g_k = alpha / phi (26), (30); g_k = 0 for zero caps.
     let zero_arms: Vec<usize> = (0..n_arms).filter(|&k| r.cap[k] == Some(0.0)).collect();
-    push_balance_rows(&mut rows, r, sigma, &zero_arms);
+    push_balance_rows(&mut rows, r, phi, &zero_arms);
 
-    // 2. Nonnegative cone: torque boxes, tau_k = d_k + J_k^T f_k (21), d_k = C_k - J_k^T o_k.
+    // 2. Nonnegative cone: torque boxes, tau_k = d_k + J_k^T f_k (21), d_k = C_k - J_k^T o_k,
+    //    each row divided by its limit: (phi / limit_j) (J_k^T g_k)_j <= 1 - d_k,j / limit_j.
     let first = rows.b.len();
     for (k, arm) in problem.arms().iter().enumerate() {
         let Some(limit) = &arm.torque_limit else { continue };
@@ -159,20 +189,20 @@ where
         let jac = &arm.jacobian;
         let offset = torque_offset(problem, r, k);
         for j in 0..arm.joints() {
-            let (lim, d) = (limit[j] / sigma, offset[j] / sigma);
+            let (c, d) = (phi / limit[j], offset[j] / limit[j]);
             let (bu, bl) = match mode {
-                Mode::Power => (lim - d, lim + d),
+                Mode::Power => (1.0 - d, 1.0 + d),
                 Mode::TorqueScale => (-d, d),
             };
             let up = rows.row(bu);
             let lo = rows.row(bl);
             for i in 0..m {
-                rows.entry(up, k * m + i, jac[(i, j)]);
-                rows.entry(lo, k * m + i, -jac[(i, j)]);
+                rows.entry(up, k * m + i, c * jac[(i, j)]);
+                rows.entry(lo, k * m + i, -c * jac[(i, j)]);
             }
             if mode == Mode::TorqueScale {
-                rows.entry(up, s_col, -lim);
-                rows.entry(lo, s_col, -lim);
+                rows.entry(up, s_col, -1.0);
+                rows.entry(lo, s_col, -1.0);
             }
         }
     }
@@ -180,14 +210,15 @@ where
         rows.cones.push(NonnegativeConeT(rows.b.len() - first));
     }
 
-    // 3. Second-order cones: ||L_k^T g_k|| <= sqrt(cap_k) / sigma, i.e. (39).
+    // 3. Second-order cones, each divided by sqrt(cap_k): ||(phi / sqrt(cap_k)) L_k^T g_k||
+    //    <= 1, i.e. (39).
     for k in 0..n_arms {
         let Some(cap) = r.cap[k] else { continue };
         if cap <= 0.0 {
             continue;
         }
-        soc_row[k] = Some(rows.row(cap.sqrt() / sigma));
-        push_chol_rows(&mut rows, r, k, -1.0);
+        soc_row[k] = Some(rows.row(1.0));
+        push_chol_rows(&mut rows, r, k, -phi / cap.sqrt());
         rows.cones.push(SecondOrderConeT(m + 1));
     }
 
@@ -196,11 +227,13 @@ where
     let mut q = vec![0.0; n];
     match mode {
         Mode::Power => {
-            // 1/2 x^T P x = sum_k g_k^T A_k g_k: P = blockdiag(2 A_k), upper triangle.
+            // 1/2 x^T P x = sum_k f_k^T A_k f_k / power: P = blockdiag(2 A_k phi^2 / power),
+            // upper triangle.
+            let c = 2.0 * (phi / sc.power) * phi;
             for (k, a) in r.a.iter().enumerate() {
                 for col in 0..m {
                     for row in 0..=col {
-                        let v = 2.0 * a[(row, col)];
+                        let v = c * a[(row, col)];
                         if v != 0.0 {
                             p.i.push(k * m + row);
                             p.j.push(k * m + col);

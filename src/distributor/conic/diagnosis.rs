@@ -6,7 +6,7 @@
 use clarabel::solver::SolverStatus;
 use nalgebra::{DefaultAllocator, DimName, OVector, allocator::Allocator};
 
-use super::assembly::{Mode, build};
+use super::assembly::{Mode, Scales, build};
 use super::oracle::cap_scale_socp;
 use crate::distributor::closed_form;
 use crate::distributor::problem::Problem;
@@ -63,7 +63,7 @@ where
 fn diagnose<D: DimName>(
     problem: &Problem,
     r: &Reduced<D>,
-    sigma: f64,
+    sc: Scales,
     settings: &Settings,
     certified: bool,
 ) -> Diagnosis<D>
@@ -92,7 +92,7 @@ where
             },
         };
     }
-    let form = build(problem, r, sigma, Mode::TorqueScale);
+    let form = build(problem, r, sc, Mode::TorqueScale);
     let out = match form.solve(settings) {
         Ok(o) => o,
         Err(e) => {
@@ -106,7 +106,7 @@ where
     match out.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             let s_tau = out.x[form.n - 1];
-            match form.forces::<D>(&out.x, sigma) {
+            match form.forces::<D>(&out.x, sc.force) {
                 Some(f) if s_tau.is_finite() => Diagnosis::TorqueLimits { s_tau, f, iterations },
                 _ => Diagnosis::Unknown {
                     why: "torque-scale solve: non-finite answer".into(),
@@ -145,7 +145,7 @@ const ORACLE_MARGIN: f64 = 1e-6;
 pub(super) fn diagnose_infeasible<D: DimName>(
     problem: &Problem,
     r: &Reduced<D>,
-    sigma: f64,
+    sc: Scales,
     settings: &Settings,
     iterations: usize,
 ) -> ReducedSolution<D>
@@ -153,7 +153,7 @@ where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
     let n_arms = r.n_arms();
-    match diagnose(problem, r, sigma, settings, true) {
+    match diagnose(problem, r, sc, settings, true) {
         Diagnosis::TorqueLimits {
             s_tau,
             f,
@@ -223,7 +223,7 @@ where
 pub(super) fn diagnose_failure<D: DimName>(
     problem: &Problem,
     r: &Reduced<D>,
-    sigma: f64,
+    sc: Scales,
     settings: &Settings,
     clarabel: SolverStatus,
     iterations: usize,
@@ -232,7 +232,7 @@ where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
     let because = format!("Clarabel stopped with status {clarabel} after {iterations} iterations");
-    match diagnose(problem, r, sigma, settings, false) {
+    match diagnose(problem, r, sc, settings, false) {
         Diagnosis::TorqueLimits {
             s_tau,
             f,

@@ -7,7 +7,7 @@
 use clarabel::solver::SolverStatus;
 use nalgebra::{DVector, DefaultAllocator, DimName, OVector, allocator::Allocator};
 
-use super::assembly::{Form, Mode, build, force_scale};
+use super::assembly::{Form, Mode, Scales, build, scales};
 use super::diagnosis::{diagnose_failure, diagnose_infeasible, failed, infeasible_empty};
 use super::polish::{KktPoint, polish};
 use super::solver::Outcome;
@@ -72,8 +72,8 @@ where
         return s;
     }
 
-    let sigma = force_scale(r);
-    let form = build(problem, r, sigma, Mode::Power);
+    let sc = scales(r);
+    let form = build(problem, r, sc, Mode::Power);
     let out = match form.solve(settings) {
         Ok(o) => o,
         Err(e) => return failed(&format!("socp: Clarabel refused the problem: {e}"), 0),
@@ -91,13 +91,13 @@ where
             if out.status == SolverStatus::AlmostPrimalInfeasible {
                 notes.push("Clarabel: AlmostPrimalInfeasible (reduced accuracy)".into());
             }
-            let mut s = diagnose_infeasible(problem, r, sigma, settings, out.iterations);
+            let mut s = diagnose_infeasible(problem, r, sc, settings, out.iterations);
             notes.append(&mut s.notes);
             s.notes = notes;
             return s;
         }
         SolverStatus::MaxIterations => {
-            match diagnose_failure(problem, r, sigma, settings, out.status, out.iterations) {
+            match diagnose_failure(problem, r, sc, settings, out.status, out.iterations) {
                 Ok(s) => return s,
                 Err(why) => {
                     notes.push(format!(
@@ -108,7 +108,7 @@ where
                 }
             }
         }
-        other => match diagnose_failure(problem, r, sigma, settings, other, out.iterations) {
+        other => match diagnose_failure(problem, r, sc, settings, other, out.iterations) {
             Ok(s) => return s,
             Err(why) => {
                 notes.push(format!(
@@ -118,7 +118,7 @@ where
             }
         },
     };
-    let Some(mut kkt) = clarabel_point(problem, r, &form, &out, sigma) else {
+    let Some(mut kkt) = clarabel_point(problem, r, &form, &out, sc) else {
         notes.push("socp: Clarabel returned a non-finite iterate".into());
         let mut s = failed("socp: no finite iterate", out.iterations);
         s.notes = notes;
@@ -172,33 +172,33 @@ fn clarabel_point<D: DimName>(
     r: &Reduced<D>,
     form: &Form,
     out: &Outcome,
-    sigma: f64,
+    sc: Scales,
 ) -> Option<KktPoint<D>>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
-    let f = form.forces::<D>(&out.x, sigma)?;
+    let f = form.forces::<D>(&out.x, sc.force)?;
     let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
-    // nu = sigma z_eq.
-    let nu = OVector::<f64, D>::from_iterator(out.z[..D::DIM].iter().map(|z| finite(sigma * z)));
-    // lambda_k = z0 / (2 t), t = sqrt(cap_k) / sigma.
+    // nu = (power / phi) z_eq.
+    let nu = OVector::<f64, D>::from_iterator(out.z[..D::DIM].iter().map(|z| finite(sc.power / sc.force * z)));
+    // lambda_k = power z0 / (2 cap_k).
     let lambda = (0..r.n_arms())
         .map(|k| match (form.soc_row[k], r.cap[k]) {
-            (Some(row), Some(cap)) if cap > 0.0 => finite(sigma * out.z[row] / (2.0 * cap.sqrt())).max(0.0),
+            (Some(row), Some(cap)) if cap > 0.0 => finite(sc.power / cap * out.z[row] / 2.0).max(0.0),
             _ => 0.0,
         })
         .collect();
-    // mu_k,j = sigma (z_upper - z_lower).
+    // mu_k,j = power (z_upper - z_lower) / limit_k,j.
     let mu = problem
         .arms()
         .iter()
         .enumerate()
-        .map(|(k, arm)| match form.torque_row[k] {
-            Some(row) => DVector::from_iterator(
+        .map(|(k, arm)| match (form.torque_row[k], &arm.torque_limit) {
+            (Some(row), Some(limit)) => DVector::from_iterator(
                 arm.joints(),
-                (0..arm.joints()).map(|j| finite(sigma * (out.z[row + 2 * j] - out.z[row + 2 * j + 1]))),
+                (0..arm.joints()).map(|j| finite(sc.power / limit[j] * (out.z[row + 2 * j] - out.z[row + 2 * j + 1]))),
             ),
-            None => DVector::zeros(arm.joints()),
+            _ => DVector::zeros(arm.joints()),
         })
         .collect();
     Some(KktPoint { f, nu, lambda, mu })
@@ -210,9 +210,9 @@ mod tests {
     use crate::distributor::problem::Arm;
     use nalgebra::{DMatrix, U3};
 
-    /// The raw SOC-dual conversion `lambda_k = sigma z0 / (2 sqrt(cap_k))` (before the
+    /// The raw SOC-dual conversion `lambda_k = power z0 / (2 cap_k)` (before the
     /// polish): it must agree with the polished (exact) multiplier to the interior-point
-    /// accuracy, and with the alternative reading `-z1.u / (2 |u|^2)` of the same dual.
+    /// accuracy, and with the alternative reading `z0 = -z1.u / |u|^2` of the same dual.
     #[test]
     fn raw_soc_dual_conversion() {
         let j = |s: f64, t: f64| DMatrix::from_row_slice(3, 3, &[s, 0.2, 0.0, 0.1, s, 0.3, 0.0, -0.2, t]);
@@ -224,23 +224,26 @@ mod tests {
         let p = Problem::new(DVector::from_vec(vec![6.0, -4.0, 3.0]), arms).unwrap();
         let r = Reduced::<U3>::new(&p, 1e6).unwrap();
         let settings = Settings::default();
-        let sigma = force_scale(&r);
-        assert!((sigma - 1.0).abs() > 0.1, "the test needs sigma != 1 to see the factor");
-        let form = build(&p, &r, sigma, Mode::Power);
+        let sc = scales(&r);
+        assert!((sc.force - 1.0).abs() > 0.1 && (sc.power - 1.0).abs() > 0.1, "the test needs scales != 1 to see the factors");
+        let form = build(&p, &r, sc, Mode::Power);
         let out = form.solve(&settings).unwrap();
         assert_eq!(out.status, SolverStatus::Solved);
-        let raw = clarabel_point(&p, &r, &form, &out, sigma).unwrap();
+        let raw = clarabel_point(&p, &r, &form, &out, sc).unwrap();
         let (exact, _) = polish(&p, &r, &raw, &settings).unwrap();
         for k in 0..2 {
             let row = form.soc_row[k].unwrap();
             let m = 3;
             let z1 = &out.z[row + 1..row + 1 + m];
+            // u = (phi / sqrt(cap)) L^T g and t = 1: z0 = -z1.u / |u|^2 at complementarity.
+            let cap = r.cap[k].unwrap();
+            let c = sc.force / cap.sqrt();
             let u: Vec<f64> = (0..m)
-                .map(|i| (i..m).map(|jj| r.a_chol[k][(jj, i)] * out.x[k * m + jj]).sum())
+                .map(|i| (i..m).map(|jj| c * r.a_chol[k][(jj, i)] * out.x[k * m + jj]).sum())
                 .collect();
             let zu: f64 = z1.iter().zip(&u).map(|(a, b)| a * b).sum();
             let uu: f64 = u.iter().map(|a| a * a).sum();
-            let alt = -zu / (2.0 * uu);
+            let alt = -zu / uu * sc.power / (2.0 * cap);
             assert!(exact.lambda[k] > 0.1, "cap {k} binds");
             assert!(
                 (raw.lambda[k] - exact.lambda[k]).abs() <= 1e-5 * exact.lambda[k],

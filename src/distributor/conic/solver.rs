@@ -1,7 +1,7 @@
 //! Running Clarabel on an assembled [`Form`]: our [`Settings`] as Clarabel settings, one
 //! retry on an inconclusive run (module documentation of `conic.rs`, "Statuses"), and the
-//! raw primal-dual answer ([`Outcome`], in the scaled variables `g = f / sigma`) with the
-//! forces `f_k = sigma g_k` read back from it (m each, `[force; moment]` units).
+//! raw primal-dual answer ([`Outcome`], in the scaled variables `g = f / s`, `s` the force
+//! scale: `phi` of `socp`, `sigma` of the oracle) with the forces `f_k = s g_k` read back from it (m each, `[force; moment]` units).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
@@ -78,7 +78,7 @@ impl Form {
         })
     }
 
-    /// `f_k = sigma g_k` from the first N m entries of `x`; `None` if any is not finite.
+    /// `f_k = sigma g_k` (`sigma` the force scale) from the first N m entries of `x`; `None` if any is not finite.
     pub(super) fn forces<D: DimName>(&self, x: &[f64], sigma: f64) -> Option<Vec<OVector<f64, D>>>
     where
         DefaultAllocator: Allocator<D>,

@@ -92,7 +92,7 @@ fn edge_inputs() {
             (0..3)
                 .map(|k| {
                     Arm::new(format!("a{k}"), id(2), DVector::zeros(2))
-                        .with_power_cap(1e-19)
+                        .with_power_cap(1e-15)
                         .with_torque_limit(DVector::from_element(2, 1e-9))
                 })
                 .collect(),
