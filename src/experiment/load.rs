@@ -266,11 +266,15 @@ impl Experiment {
         let field = |k: &str| format!("arms.{name}.{k}");
         let max = crate::distributor::MAX_MAGNITUDE;
         if let Some(c) = a.power_cap
-            && !(c.is_finite() && (0.0..=max).contains(&c))
+            && !(c.is_finite() && (c == 0.0 || (1.0 / max..=max).contains(&c)))
         {
             return Err(self.invalid(
                 field("power_cap"),
-                format!("is {}; a power cap must be finite, >= 0 and at most {max:e} (leave it out for an arm without a cap)", short(c)),
+                format!(
+                    "is {}; a power cap must be 0 or within [{:e}, {max:e}] (leave it out for an arm without a cap)",
+                    short(c),
+                    1.0 / max
+                ),
             ));
         }
         for (key, v, lo) in [("torque_limit", &a.torque_limit, 0.0), ("weight", &a.weight, 1.0 / max)] {

@@ -112,7 +112,7 @@ fn wrong_per_joint_list_length_gives_the_joint_count() {
 fn negative_power_cap_is_refused() {
     // a2's `power_cap: -5.0` is line 10, column 5 (after its `weight` line, not `all`'s cap).
     let msg = rejected("cap", "negative_power_cap.yaml", 10, 5);
-    assert_has(&msg, &["`arms.a2.power_cap`", "-5", "finite, >= 0"]);
+    assert_has(&msg, &["`arms.a2.power_cap`", "-5", "0 or within"]);
 }
 
 #[test]

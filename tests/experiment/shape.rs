@@ -165,11 +165,13 @@ fn magnitudes_past_the_distributors_bound_are_refused_at_load() {
     // A cap of 1e300 once passed the file's checks and broke the other arms' caps at run time;
     // the bound is the distributor's MAX_MAGNITUDE (1e15), checked where the file is read.
     let msg = invalid("arms:\n  all:\n    power_cap: 1.0e300\n", 6, 5, "arms.all.power_cap");
-    has(&msg, &["1e300", "at most 1e15", "leave it out"]);
+    has(&msg, &["1e300", "within [1e-15, 1e15]", "leave it out"]);
+    let msg = invalid("arms:\n  all:\n    power_cap: 1.0e-300\n", 6, 5, "arms.all.power_cap");
+    has(&msg, &["1e-300", "0 or within"]);
     let msg = invalid("arms:\n  a1:\n    torque_limit: 1.0e16\n", 6, 5, "arms.a1.torque_limit");
     has(&msg, &["1e16", "1e15"]);
     let msg = invalid("arms:\n  a1:\n    weight: 1.0e-16\n", 6, 5, "arms.a1.weight");
     has(&msg, &["1e-16", "1e-15"]);
     // At the bound: accepted.
-    Experiment::parse(Path::new("x.yaml"), format!("{HEAD}arms:\n  all:\n    power_cap: 1.0e15\n    weight: 1.0e-15\n")).unwrap();
+    Experiment::parse(Path::new("x.yaml"), format!("{HEAD}arms:\n  all:\n    power_cap: 1.0e15\n    weight: 1.0e-15\n  a1:\n    power_cap: 0\n  a2:\n    power_cap: 1.0e-15\n")).unwrap();
 }
