@@ -18,11 +18,11 @@
 //! (auto-reset is disabled so the state is not silently wiped) or a tracking error past the
 //! thresholds (also while settling), or when the arms are driven singular by a feedback that
 //! is unstable at the timestep; as `failed` when the controller cannot go on; as `interrupted`
-//! on a signal (Ctrl-C, SIGTERM, SIGHUP; see [`RunOptions::stop`]); as `disk_full` when the
+//! on a signal (Ctrl-C, SIGTERM, SIGHUP; see [`RunOptions::interrupt`]); as `disk_full` when the
 //! recording runs out of disk. In every case the summary (and the observer's files) are
 //! finished.
 //!
-//! Stages, one file each: [`step`] (one step, and the settle phase: the same step driven by
+//! Stages, one file each: `step` (one step, and the settle phase: the same step driven by
 //! the at-rest motion), `actuate` (torques to `ctrl`, the state check), `account` (whether the
 //! caps could be met, whatever the method), `finish` (the summary).
 

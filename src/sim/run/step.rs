@@ -4,8 +4,6 @@
 //! at recorded ticks, the measurement and the observer. Every reason to stop is a [`Stop`]
 //! returned from here.
 
-use std::time::Instant;
-
 use mujoco_rs::prelude::*;
 
 use super::account::cap_feasibility;
@@ -114,16 +112,15 @@ impl Stepper<'_> {
             .map_err(|e| unstable(format!("controller {}: {e}", at())))?;
         let problem = ctl.problem();
         let method = spec.distributor.method;
-        let t0 = Instant::now();
         let solved = if record { at_tick.solve(problem, method) } else { between_ticks.solve(problem, method) };
-        let ns = t0.elapsed().as_nanos() as u64;
         let d = solved.map_err(|e| halt(RunStatus::Failed, format!("distributor {}: {e}", at())))?;
         if d.status == Status::Singular {
             let arm = d.singular_arm.map_or_else(String::new, |(k, c)| format!(": arm `{}` condition {}", plan.arms[k].name, fmt_condition(c)));
             return Err(unstable(format!("distributor singular {}{arm}", at())));
         }
         if !settling {
-            tally.solve_ns.push(ns);
+            // The distributor's own clock: the summary and `/distribution` carry one number.
+            tally.solve_ns.push(d.solve_time_ns);
             match d.status {
                 Status::IterationLimit => tally.iteration_limit_steps += 1,
                 Status::Infeasible => tally.method_infeasible_steps += 1,
