@@ -67,6 +67,12 @@ pub enum InputError {
     TooLarge { arm: Option<String>, field: &'static str, got: usize, limit: usize, what: &'static str },
 
     /// A setting is out of range.
+    /// The arms' weights differ by more than [`super::limits::MAX_WEIGHT_SPREAD`] and the
+    /// method (`socp`, `paper`) is not reliable on such a team.
+    #[error(
+        "method `{method}` is not reliable when the arms' weights differ by more than {limit:e}: arm `{high}`'s are {ratio:.3e} times arm `{low}`'s; use `dual` (exact at any spread), or express the weights in units closer together"
+    )]
+    WeightSpread { method: &'static str, high: String, low: String, ratio: f64, limit: f64 },
     #[error("setting `{field}` is {value}: {reason}")]
     Setting { field: &'static str, value: f64, reason: &'static str },
 }
@@ -115,9 +121,9 @@ pub(crate) fn all_finite(values: &[f64]) -> bool {
 /// Jacobians by 1e14 with the wrench by 1e-14, weights and caps by 2e-15) is solved by `socp`,
 /// `dual` and `paper` as its unit-scale original (wrenches to 1e-7, power and `sum F_k =
 /// w_obj` to 1e-9 relative); a cap of 1e-15 gives the `s*` of a cap of 0 to 1e-8. Not
-/// guaranteed (measured, README "Problem files"): arms whose `J W J^T` differ in scale by more
-/// than about 1e9 between arms (`socp` may stop at its iteration limit, `paper` call the team
-/// infeasible or singular); `dual` solves those.
+/// guaranteed (measured, README "Problem files"): arms whose Jacobians differ in scale by more
+/// than about 1e9 (`paper` may call the team singular); weights that differ by more than
+/// [`super::limits::MAX_WEIGHT_SPREAD`] are refused for `socp` and `paper`; `dual` solves both.
 pub const MAX_MAGNITUDE: f64 = 1e15;
 
 /// Check that every value is at most [`MAX_MAGNITUDE`] in magnitude (`inverse`: also at least

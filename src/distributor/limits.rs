@@ -50,3 +50,27 @@ pub(crate) fn check_joints(arm: &str, joints: usize) -> Result<(), InputError> {
     }
     Ok(())
 }
+
+/// Largest ratio between two arms' weights (the largest entry of each arm's `W_k`, 1 when
+/// unweighted) that `socp` and `paper` accept. Measured: at 1e9 every method agrees with
+/// `dual`; at 1e12 `socp` stops at its iteration limit and `paper` calls a feasible team
+/// infeasible. `dual` is exact at any spread.
+pub const MAX_WEIGHT_SPREAD: f64 = 1e9;
+
+/// The arms with the largest and smallest weight scale and their ratio, when it exceeds
+/// [`MAX_WEIGHT_SPREAD`].
+pub fn weight_spread(problem: &super::Problem) -> Option<(usize, usize, f64)> {
+    let scale = |a: &super::problem::Arm| a.weight.as_ref().map_or(1.0, |w| w.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    let arms = problem.arms();
+    let (mut hi, mut lo) = (0, 0);
+    for (k, a) in arms.iter().enumerate() {
+        if scale(a) > scale(&arms[hi]) {
+            hi = k;
+        }
+        if scale(a) < scale(&arms[lo]) {
+            lo = k;
+        }
+    }
+    let ratio = scale(&arms[hi]) / scale(&arms[lo]);
+    (ratio > MAX_WEIGHT_SPREAD).then_some((hi, lo, ratio))
+}

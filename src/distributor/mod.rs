@@ -198,6 +198,12 @@ fn solve_with(
             ),
         });
     }
+    if matches!(method, Method::Socp | Method::Paper)
+        && let Some((hi, lo, ratio)) = limits::weight_spread(problem)
+    {
+        let name = |k: usize| problem.arms()[k].name.clone();
+        return Err(InputError::WeightSpread { method: method.as_str(), high: name(hi), low: name(lo), ratio, limit: limits::MAX_WEIGHT_SPREAD });
+    }
     if matches!(method, Method::Dual | Method::Balanced) && problem.n_arms() > limits::DENSE_MAX_ARMS {
         return Err(InputError::TooManyArms {
             method: method.as_str(),

@@ -97,3 +97,48 @@ fn a_team_singular_in_the_solver_names_no_arm() {
     let dual = distribute(&p, Method::Dual, &Settings::default()).unwrap();
     assert_eq!(dual.status, Status::Optimal, "{:?}", dual.notes);
 }
+
+/// A team whose arms' weights differ by `spread` (a0's weights scaled by 1 / spread), with
+/// caps that bind (a1 and a2 at 60 % of their unconstrained power).
+fn spread_team(spread: f64) -> Problem {
+    let p = common::random_problem(47, 3, 6, 7);
+    let free = distribute(&p, Method::Unconstrained, &Settings::default()).unwrap();
+    let arms = p
+        .arms()
+        .iter()
+        .enumerate()
+        .map(|(k, a)| {
+            let a = if k == 0 { a.clone().with_weight(DVector::from_element(7, 1.0 / spread)) } else { a.clone() };
+            if k == 0 { a } else { a.with_power_cap(0.6 * free.powers[k]) }
+        })
+        .collect();
+    Problem::new(p.object_wrench().clone(), arms).unwrap()
+}
+
+/// At the documented spread of weights between arms (1e9, `limits::MAX_WEIGHT_SPREAD`) every
+/// capped method agrees with `dual` (total power to 1e-7, the equality to 1e-9); past it
+/// `socp` and `paper` are refused naming both arms and pointing at `dual`, which solves it
+/// (measured past the bound: `socp` at its iteration limit, `paper` calling it infeasible).
+#[test]
+fn weight_spreads_past_the_bound_are_refused_for_socp_and_paper() {
+    let s = Settings::default();
+    let at = spread_team(1e9);
+    let dual = distribute(&at, Method::Dual, &s).unwrap();
+    assert_eq!(dual.status, Status::Optimal, "{:?}", dual.notes);
+    for m in [Method::Socp, Method::Paper] {
+        let d = distribute(&at, m, &s).unwrap();
+        assert_eq!(d.status, Status::Optimal, "{m}: {:?}", d.notes);
+        assert!((d.total_power - dual.total_power).abs() <= 1e-7 * dual.total_power, "{m}: {} vs {}", d.total_power, dual.total_power);
+        let sum: DVector<f64> = (0..3).map(|k| d.wrench(k)).fold(DVector::zeros(6), |a, b| a + b);
+        assert!((sum - at.object_wrench()).norm() <= 1e-9 * at.object_wrench().norm().max(1.0), "{m}");
+    }
+    let past = spread_team(1e12);
+    for m in [Method::Socp, Method::Paper] {
+        let e = distribute(&past, m, &s).unwrap_err();
+        let text = e.to_string();
+        assert!(matches!(e, InputError::WeightSpread { .. }), "{m}: {e:?}");
+        assert!(text.contains("a0") && text.contains("use `dual`") && text.contains("1e9"), "{text}");
+    }
+    let d = distribute(&past, Method::Dual, &s).unwrap();
+    assert_eq!(d.status, Status::Optimal, "dual is exact at any spread: {:?}", d.notes);
+}
