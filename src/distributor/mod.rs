@@ -33,12 +33,13 @@ pub mod solution;
 pub mod spec;
 pub mod spd;
 pub mod status;
+mod workspace;
 
-use std::any::Any;
 use std::cell::RefCell;
 use std::time::Instant;
 
-use nalgebra::{DefaultAllocator, DimName, U1, U2, U3, U4, U5, U6, allocator::Allocator};
+use nalgebra::{DefaultAllocator, U1, U2, U3, U4, U5, U6, allocator::Allocator};
+use workspace::{Scratch, TaskDim, Workspace};
 
 pub use ellipsoid::{Ellipsoid, EllipsoidError, EllipsoidReport, ellipsoids, ellipsoids_with_limit};
 pub use error::{InputError, MAX_MAGNITUDE};
@@ -69,15 +70,15 @@ pub fn distribute(
     SCRATCH.with(|cell| match cell.try_borrow_mut() {
         Ok(mut scratch) => solve_with(&mut scratch, problem, method, settings, &mut out),
         // A nested call on the same thread (not made by this crate): its own scratch space.
-        Err(_) => solve_with(&mut None, problem, method, settings, &mut out),
+        Err(_) => solve_with(&mut Scratch::default(), problem, method, settings, &mut out),
     })?;
     Ok(out)
 }
 
 thread_local! {
-    /// The scratch space of [`distribute`] on this thread (`Workspace<D>` of the last task
+    /// The scratch space of [`distribute`] on this thread (one workspace per task dimension),
     /// dimension), reused between calls.
-    static SCRATCH: RefCell<Option<Box<dyn Any + Send>>> = const { RefCell::new(None) };
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
 
 /// A reusable solver: validated [`Settings`] (the immutable model) plus scratch space and a
@@ -89,8 +90,8 @@ thread_local! {
 /// reused:
 /// - the reduced problem (`A_k`, `A_k^-1`, `L_k`, `o_k`, ... of `reduced.rs`, N entries each),
 ///   the reduced solution of the closed-form methods and the dual-function evaluator of
-///   `dual` and `balanced` (N-sized Hessian and Newton scratch), for the task dimension m of
-///   the last solve (a solve with another m replaces them);
+///   `dual` and `balanced` (N-sized Hessian and Newton scratch), one set per task dimension m
+///   solved so far (`workspace.rs`: a typed slot per m = 1..=6, kept between solves);
 /// - every vector and matrix of the returned [`Distribution`], resized only when N, m or an
 ///   arm's joint count changes.
 ///
@@ -102,8 +103,8 @@ thread_local! {
 /// largest N seen. `Send`, not `Sync`: one per thread.
 pub struct Distributor {
     settings: Settings,
-    /// `Workspace<D>` for the task dimension of the last solve.
-    workspace: Option<Box<dyn Any + Send>>,
+    /// One workspace per task dimension solved so far.
+    workspace: Scratch,
     out: Distribution,
 }
 
@@ -120,7 +121,7 @@ impl Distributor {
     /// [`InputError::Setting`] for settings out of range (as [`distribute`]).
     pub fn new(settings: Settings) -> Result<Self, InputError> {
         check_settings(&settings)?;
-        Ok(Distributor { settings, workspace: None, out: Distribution::blank() })
+        Ok(Distributor { settings, workspace: Scratch::default(), out: Distribution::blank() })
     }
 
     /// The settings every solve uses.
@@ -165,20 +166,9 @@ impl Distributor {
     }
 }
 
-/// Scratch space of one task dimension: the reduced problem, the reduced solution, and the
-/// evaluator of the dual function shared by `dual` and `balanced` (`dual.rs`).
-struct Workspace<D: DimName>
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    reduced: Reduced<D>,
-    sol: ReducedSolution<D>,
-    phi: dual::Phi<D>,
-}
-
 /// The shared body of [`distribute`] and [`Distributor`]: `settings` already checked.
 fn solve_with(
-    workspace: &mut Option<Box<dyn Any + Send>>,
+    workspace: &mut Scratch,
     problem: &Problem,
     method: Method,
     settings: &Settings,
@@ -260,27 +250,11 @@ fn check_settings(s: &Settings) -> Result<(), InputError> {
     Ok(())
 }
 
-fn run<D: DimName>(
-    slot: &mut Option<Box<dyn Any + Send>>,
-    problem: &Problem,
-    method: Method,
-    settings: &Settings,
-    out: &mut Distribution,
-) where
+fn run<D: TaskDim>(slot: &mut Scratch, problem: &Problem, method: Method, settings: &Settings, out: &mut Distribution)
+where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
-    Workspace<D>: Send + 'static,
 {
-    if !slot.as_ref().is_some_and(|w| w.is::<Workspace<D>>()) {
-        let fresh = Workspace::<D> {
-            reduced: Reduced::empty(),
-            sol: ReducedSolution::optimal(Vec::new()),
-            phi: dual::Phi::new(0),
-        };
-        *slot = Some(Box::new(fresh));
-    }
-    let Some(ws) = slot.as_mut().and_then(|w| w.downcast_mut::<Workspace<D>>()) else {
-        unreachable!("the workspace was just made for this task dimension")
-    };
+    let ws = D::workspace(slot);
     if let Err(s) = ws.reduced.rebuild(problem, settings.max_condition) {
         return solution::singular_into(problem, method, s.arm, s.condition, out);
     }
