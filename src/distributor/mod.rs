@@ -77,7 +77,7 @@ pub fn distribute(
 
 thread_local! {
     /// The scratch space of [`distribute`] on this thread (one workspace per task dimension),
-    /// dimension), reused between calls.
+    /// reused between calls.
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
 
