@@ -59,6 +59,11 @@ fn methods(c: &mut Criterion) {
             g.bench_with_input(BenchmarkId::new(format!("{}/reused", m.as_str()), n), &p, |b, p| {
                 b.iter(|| solver.solve(black_box(p), m).unwrap().total_power)
             });
+            // As the run loop calls it between recorded ticks: s* only where the method needs it.
+            let mut quiet = Distributor::new(Settings { report_cap_scale: false, report_internal_wrench: false, ..settings.clone() }).unwrap();
+            g.bench_with_input(BenchmarkId::new(format!("{}/loop", m.as_str()), n), &p, |b, p| {
+                b.iter(|| quiet.solve(black_box(p), m).unwrap().total_power)
+            });
         }
     }
     g.finish();
