@@ -307,7 +307,7 @@ fn run_experiment(
     use coload::experiment::Experiment;
     use coload::report::summary::render_table;
     use coload::sim::run::{RunOptions, run_in_folder};
-    use coload::sim::run_setup::plan;
+    use coload::sim::run::plan;
 
     let exp = Experiment::load(file)?.with_overrides(&coload::experiment::Overrides { duration, method, set: Vec::new() })?;
     let plan = plan(exp, out.as_deref())?;

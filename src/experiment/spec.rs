@@ -1,7 +1,7 @@
 //! The experiment file (`experiments/*.yaml`): one run, as the user writes it. Every key is
 //! documented in `experiments/README.md`; this module is the schema (serde, unknown keys are
 //! errors that list the valid ones) and the checks that need no scene. The checks against
-//! the scene (arm names, joint counts) are in `sim/run_setup.rs`.
+//! the scene (arm names, joint counts) are in `sim/run/plan.rs`.
 //!
 //! Units: seconds, metres, radians unless a key ends in `_deg` or `_hz`; power caps in the
 //! units of `tau^T W tau` ((N m)^2 with unit weights, see `distributor::problem`).

@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 
 use super::bridge;
 use super::oracle::{Oracle, OracleError};
-use super::run_setup::ArmPlan;
+use super::run::plan::ArmPlan;
 use super::scene::{Layout, ObjectJoints};
 use crate::distributor::{self, InputError, Problem};
 use crate::experiment::control::{SingularJacobian, joint_acceleration};

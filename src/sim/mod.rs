@@ -11,8 +11,10 @@ pub mod native;
 pub mod oracle;
 pub mod reach;
 pub mod run;
-pub mod run_setup;
 pub mod scene;
 pub mod scene_gen;
 pub mod validate;
 pub mod version;
+
+/// The run plan (`sim::run::plan`), under its earlier path.
+pub use run::plan as run_setup;

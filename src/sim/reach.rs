@@ -23,14 +23,14 @@
 //!   range: the joint, the limit and the value needed.
 //!
 //! The first failing sample (earliest time, then the first arm) is the answer, a
-//! [`ReachFailure`]; [`crate::sim::run_setup::plan`] turns it into an error on the experiment's
+//! [`ReachFailure`]; [`crate::sim::run::plan::plan`] turns it into an error on the experiment's
 //! `trajectory` (switch: `control.reach_check`). The check follows one branch of the IK from
 //! the keyframe, as the run does; it does not search other branches.
 
 mod chain;
 
 use self::chain::Chain;
-use super::run_setup::RunPlan;
+use super::run::plan::RunPlan;
 use crate::robot::{Arm, JointKind, Pose, RobotError, TaskSpace};
 
 /// Sample rate of the check (Hz of trajectory time).

@@ -32,6 +32,7 @@ mod finish;
 mod folder;
 mod measure;
 pub mod output;
+pub mod plan;
 mod record;
 pub mod schemas;
 mod step;
@@ -51,7 +52,7 @@ use nalgebra::Vector6;
 
 use super::controller::Controller;
 use super::oracle::Oracle;
-use super::run_setup::{RunPlan, SetupError};
+pub use plan::{RunPlan, SetupError, plan};
 use crate::distributor::{Distribution, Distributor, Problem};
 use crate::report::summary::{Accumulators, ArmAccumulator, RunStatus, RunSummary};
 use crate::robot::{Pose, RigidMotion};

@@ -10,7 +10,7 @@
 
 use crate::distributor::{Distribution, Distributor, Method, Problem, Status};
 use crate::report::accumulate::{Accumulators, over};
-use crate::sim::run_setup::RunPlan;
+use crate::sim::run::plan::RunPlan;
 
 /// Whether step `step`'s caps were infeasible; records its `s*` when known.
 pub(super) fn cap_feasibility(plan: &RunPlan, problem: &Problem, d: &Distribution, scale: &mut Distributor, step: usize, tally: &mut Accumulators) -> bool {

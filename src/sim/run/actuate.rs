@@ -6,7 +6,7 @@ use mujoco_rs::prelude::*;
 use nalgebra::DVector;
 
 use crate::experiment::spec::Feedback;
-use crate::sim::run_setup::RunPlan;
+use crate::sim::run::plan::RunPlan;
 use crate::sim::scene::Scene;
 
 /// `ctrl = tau / (gear gain)` for every arm joint, clamped to a limited range; `clamped[k]` is

@@ -7,7 +7,7 @@ use super::Stop;
 use crate::experiment::spec::ModelChoice;
 use crate::report::summary::{RunStatus, RunSummary, Total, steps_to_time};
 use crate::report::warnings;
-use crate::sim::run_setup::RunPlan;
+use crate::sim::run::plan::RunPlan;
 
 use super::step::Stepper;
 

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use super::output::{OutputDir, OutputError};
 use super::{McapObserver, Observer, RunOptions, run};
 use crate::report::summary::{RunStatus, RunSummary};
-use crate::sim::run_setup::{RunPlan, SetupError};
+use crate::sim::run::plan::{RunPlan, SetupError};
 
 /// Why a run could not start in its folder.
 #[derive(Debug, thiserror::Error)]

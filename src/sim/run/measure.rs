@@ -9,7 +9,7 @@ use nalgebra::{DVector, Vector6};
 use crate::sim::controller::{ControlError, Controller, object_qacc};
 use crate::sim::oracle::{Oracle, weld_wrenches};
 use super::ArmTick;
-use crate::sim::run_setup::RunPlan;
+use crate::sim::run::plan::RunPlan;
 use crate::distributor::Distribution;
 use crate::norms::rel_err;
 use crate::norms::worse;

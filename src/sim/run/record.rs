@@ -39,7 +39,7 @@ use nalgebra::{Matrix3, Matrix6, SymmetricEigen};
 
 use super::schemas;
 use super::{Observer, ObserverError, Tick};
-use crate::sim::run_setup::RunPlan;
+use crate::sim::run::plan::RunPlan;
 use crate::record::foxglove as fx;
 use crate::record::background::{Background, Build, DEFAULT_QUEUE, Json, Proto};
 use crate::record::writer::encode_json;

@@ -18,7 +18,7 @@ use crate::robot::math::pose_error;
 use crate::sim::controller::{Controller, object_state};
 use super::measure::measure;
 use crate::sim::oracle::Oracle;
-use crate::sim::run_setup::RunPlan;
+use crate::sim::run::plan::RunPlan;
 
 /// Which phase a step belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

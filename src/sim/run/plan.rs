@@ -9,8 +9,8 @@ use mujoco_rs::mujoco_c::{mjtBias, mjtDyn, mjtGain, mjtTrn};
 use mujoco_rs::prelude::*;
 use nalgebra::Vector3;
 
-use super::native::{self, NativeBuildError, NativeScene};
-use super::scene::{Names, ObjectJoints, Scene, SceneError};
+use crate::sim::native::{self, NativeBuildError, NativeScene};
+use crate::sim::scene::{Names, ObjectJoints, Scene, SceneError};
 use crate::experiment::load::{Experiment, ExperimentError, inertia_matrix};
 use crate::experiment::spec::ArmSettings;
 use crate::experiment::trajectory::{Trajectory, TrajectoryError};
@@ -273,7 +273,7 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     let plan = RunPlan { experiment: exp, scene, native, arms, trajectory, start, reference, dt, steps, record_rate, visual_rate, out_dir };
     // Every arm must follow the whole trajectory (reach, joint ranges, conditioning).
     if plan.experiment.spec.control.reach_check
-        && let Err(f) = super::reach::check(&plan)
+        && let Err(f) = crate::sim::reach::check(&plan)
     {
         return Err(plan.experiment.invalid("trajectory", f.to_string()).into());
     }
