@@ -47,3 +47,24 @@ pub fn python_check(file: &Path) -> serde_json::Value {
     assert!(out.status.success(), "check_mcap.py failed on {}: {}\n{}", file.display(), report, String::from_utf8_lossy(&out.stderr));
     report
 }
+
+/// Wait until `file` holds at least `bytes` bytes (a run that is writing it), failing the test
+/// after `limit`.
+pub fn wait_for_size(file: &Path, bytes: u64, limit: std::time::Duration) {
+    let t0 = std::time::Instant::now();
+    while std::fs::metadata(file).map_or(0, |m| m.len()) < bytes {
+        assert!(t0.elapsed() < limit, "{} did not reach {bytes} bytes", file.display());
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// `coload run` of the circle for 600 s of sim time into `dir`, in the background (a run to
+/// signal, kill or contend with).
+pub fn spawn_long_run(dir: &Path) -> std::process::Child {
+    coload()
+        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "600"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}

@@ -5,12 +5,12 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output};
+use std::time::Duration;
 
 use mujoco_rs::prelude::*;
 
-use crate::common::{coload, experiment, out_dir, python_check, root};
+use crate::common::{coload, experiment, out_dir, python_check, root, spawn_long_run, wait_for_size};
 
 fn run_circle(dir: &Path, duration: f64) -> Output {
     coload()
@@ -156,22 +156,6 @@ fn mujoco_state_replays_exactly() {
     assert!(worst <= 1e-12, "replayed qacc differs by {worst:e}");
 }
 
-fn wait_for_size(file: &Path, bytes: u64, limit: Duration) {
-    let t0 = Instant::now();
-    while std::fs::metadata(file).map_or(0, |m| m.len()) < bytes {
-        assert!(t0.elapsed() < limit, "{} did not reach {bytes} bytes", file.display());
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-fn spawn_long_run(dir: &Path) -> std::process::Child {
-    coload()
-        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "600"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
 
 #[test]
 fn a_killed_run_is_recovered_with_every_complete_chunk() {

@@ -5,28 +5,11 @@
 //! and leaves an earlier `summary.json` whole (the summary is written atomically).
 #![cfg(feature = "sim")]
 
-use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
-use crate::common::{coload, experiment, out_dir, python_check};
+use crate::common::{coload, experiment, out_dir, python_check, spawn_long_run, wait_for_size};
 
-fn wait_for_size(file: &Path, bytes: u64, limit: Duration) {
-    let t0 = Instant::now();
-    while std::fs::metadata(file).map_or(0, |m| m.len()) < bytes {
-        assert!(t0.elapsed() < limit, "{} did not reach {bytes} bytes", file.display());
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-fn spawn_long_run(dir: &Path) -> std::process::Child {
-    coload()
-        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "600"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
 
 fn signal_finishes_the_run(sig: &str, code: i32, name: &str) {
     let dir = out_dir(&format!("sig{sig}"));
