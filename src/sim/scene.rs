@@ -216,15 +216,7 @@ impl Scene {
     /// # Errors
     /// See [`Scene::load`].
     pub fn from_xml(xml: &str, label: &str, max_condition: f64) -> Result<Scene, SceneError> {
-        let n = size::count_bodies(xml);
-        if n > size::MAX_BODIES {
-            return Err(SceneError::Invalid {
-                file: label.to_owned(),
-                element: "worldbody",
-                name: "body".into(),
-                reason: format!("the scene has {n} bodies, more than the {} coload accepts", size::MAX_BODIES),
-            });
-        }
+        size::check_xml(xml, label)?;
         let model = MjModel::from_xml_string(xml)
             .map_err(|e| SceneError::Parse { file: label.to_owned(), message: e.to_string() })?;
         Self::from_model(model, label.to_owned(), max_condition)

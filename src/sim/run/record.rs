@@ -208,14 +208,8 @@ impl McapObserver {
 /// Writes the layout for `arms` to `path` atomically (a temporary file in the same folder,
 /// then renamed), so a layout is whole or absent.
 fn write_layout(path: &Path, arms: &[String]) -> Result<(), ObserverError> {
-    let tmp = path.with_file_name(format!(".{LAYOUT_FILE}.tmp{}", std::process::id()));
     let text = crate::record::layout::layout_text(arms);
-    std::fs::write(&tmp, text)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            format!("{}: cannot write the Foxglove layout: {e}", path.display())
-        })?;
+    super::output::write_atomic(path, text.as_bytes()).map_err(|e| format!("{}: cannot write the Foxglove layout: {e}", path.display()))?;
     Ok(())
 }
 

@@ -32,9 +32,22 @@ const MAX_INCLUDE_DEPTH: usize = 16;
 pub fn check(path: &Path) -> Result<(), SceneError> {
     let file = path.display().to_string();
     let n = bodies_in(path, 0).map_err(|reason| SceneError::Invalid { file: file.clone(), element: "mujoco", name: "include".into(), reason })?;
+    check_count(&file, n)
+}
+
+/// Refuse an MJCF string (a generated scene, `label` in errors) of more than [`MAX_BODIES`]
+/// bodies.
+///
+/// # Errors
+/// As [`check`].
+pub fn check_xml(xml: &str, label: &str) -> Result<(), SceneError> {
+    check_count(label, count_bodies(xml))
+}
+
+fn check_count(file: &str, n: usize) -> Result<(), SceneError> {
     if n > MAX_BODIES {
         return Err(SceneError::Invalid {
-            file,
+            file: file.to_owned(),
             element: "worldbody",
             name: "body".into(),
             reason: format!("the scene has {n} bodies, more than the {MAX_BODIES} coload accepts (MuJoCo's compiler takes minutes on such scenes); split the study into smaller scenes"),
