@@ -7,7 +7,7 @@
 
 use serde::Serialize;
 
-use super::accumulate::{Accumulators, steps_to_time};
+use super::accumulate::{Accumulators, ArmAccumulator, steps_to_time};
 
 /// What a warning is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -57,28 +57,19 @@ pub fn collect(acc: &Accumulators, dt: f64, settle: f64, weld_time_constant: Opt
             message: format!("caps infeasible on {} steps ({} s): no distribution could meet them{s}", acc.infeasible_steps, t(acc.infeasible_steps)),
         });
     }
-    let over: Vec<String> = acc
-        .arms
-        .iter()
-        .filter(|a| a.over_cap_steps() > 0)
-        .map(|a| format!("{} {} s", a.name(), t(a.over_cap_steps())))
-        .collect();
-    if !over.is_empty() {
-        let steps = acc.arms.iter().map(|a| a.over_cap_steps()).max().unwrap_or(0);
-        w.push(Warning { kind: WarningKind::OverCap, steps, message: format!("power over its cap: {}", over.join(", ")) });
+    // Per-arm step counts as one warning: "a0 0.454 s, a1 0.2 s", with the largest count.
+    let per_arm = |steps_of: fn(&ArmAccumulator) -> usize| -> Option<(usize, String)> {
+        let over: Vec<String> = acc.arms.iter().filter(|a| steps_of(a) > 0).map(|a| format!("{} {} s", a.name(), t(steps_of(a)))).collect();
+        (!over.is_empty()).then(|| (acc.arms.iter().map(steps_of).max().unwrap_or(0), over.join(", ")))
+    };
+    if let Some((steps, arms)) = per_arm(ArmAccumulator::over_cap_steps) {
+        w.push(Warning { kind: WarningKind::OverCap, steps, message: format!("power over its cap: {arms}") });
     }
-    let over: Vec<String> = acc
-        .arms
-        .iter()
-        .filter(|a| a.over_limit_steps() > 0)
-        .map(|a| format!("{} {} s", a.name(), t(a.over_limit_steps())))
-        .collect();
-    if !over.is_empty() {
-        let steps = acc.arms.iter().map(|a| a.over_limit_steps()).max().unwrap_or(0);
+    if let Some((steps, arms)) = per_arm(ArmAccumulator::over_limit_steps) {
         w.push(Warning {
             kind: WarningKind::OverTorqueLimit,
             steps,
-            message: format!("torque over a joint limit: {} (only `socp` enforces torque limits)", over.join(", ")),
+            message: format!("torque over a joint limit: {arms} (only `socp` enforces torque limits)"),
         });
     }
     if acc.clamped_steps > 0 {

@@ -211,6 +211,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         qvel0: vec![0.0; nv],
         warm0: vec![0.0; nv],
         steps_done: 0,
+        to_origin: (plan.reference.pos != nalgebra::Vector3::zeros()).then(|| plan.reference.inverse()),
     };
     let weld_tc = actuate::weld_time_constant(scene);
     let mut halted: Option<Stop> = None;

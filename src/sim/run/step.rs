@@ -13,7 +13,7 @@ use crate::distributor::{Distributor, Status};
 use crate::experiment::control::commanded_acceleration;
 use crate::experiment::spec::InfeasiblePolicy;
 use crate::report::summary::{Accumulators, ArmStep, RunStatus};
-use crate::robot::RigidMotion;
+use crate::robot::{Pose, RigidMotion};
 use crate::robot::math::pose_error;
 use crate::sim::controller::{Controller, object_state};
 use super::measure::measure;
@@ -51,12 +51,15 @@ pub(super) struct Stepper<'p> {
     pub warm0: Vec<f64>,
     /// Steps of the run completed (`mj_step2` done).
     pub steps_done: usize,
+    /// The body origin's frame seen from the reference point's (`plan.reference` inverted),
+    /// `None` when the reference point is the origin.
+    pub to_origin: Option<Pose>,
 }
 
 impl Stepper<'_> {
     /// One step of `phase`.
     pub(super) fn step(&mut self, phase: Phase, mut observer: Option<&mut (dyn Observer + '_)>) -> Result<(), Stop> {
-        let Stepper { plan, data, oracle, ctl, at_tick, between_ticks, cap_scale_solver, tally, ticks, clamped, qacc_cmd, scratch, qpos0, qvel0, warm0, steps_done } = self;
+        let Stepper { plan, data, oracle, ctl, at_tick, between_ticks, cap_scale_solver, tally, ticks, clamped, qacc_cmd, scratch, qpos0, qvel0, warm0, steps_done, to_origin } = self;
         let plan: &RunPlan = plan;
         let spec = &plan.experiment.spec;
         let lay = plan.scene.layout();
@@ -73,11 +76,13 @@ impl Stepper<'_> {
         let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
         // The trajectory moves the reference point's frame P; the controller works at the body
         // origin O, whose desired motion follows rigidly. Tracking is measured at P.
-        let reference_is_origin = plan.reference.pos == nalgebra::Vector3::zeros();
         let desired_p = if settling { RigidMotion::at_rest(plan.start.compose(&plan.reference)) } else { plan.trajectory.sample(t) };
-        let desired = if reference_is_origin { desired_p } else { desired_p.of_attached_frame(&plan.reference.inverse()) };
+        let desired = match to_origin {
+            None => desired_p,
+            Some(o) => desired_p.of_attached_frame(o),
+        };
         let (accel, err_o) = commanded_acceleration(&desired, &pose, &twist, &spec.control.feedback);
-        let err = if reference_is_origin { err_o } else { pose_error(&desired_p.pose, &pose.compose(&plan.reference)) };
+        let err = if to_origin.is_none() { err_o } else { pose_error(&desired_p.pose, &pose.compose(&plan.reference)) };
         let (pos_err, rot_err) = (err.fixed_rows::<3>(0).norm(), err.fixed_rows::<3>(3).norm());
         if !settling {
             tally.position.push(pos_err);
