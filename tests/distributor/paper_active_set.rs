@@ -21,9 +21,6 @@ mod random;
 use coload::distributor::{
     Distribution, Method, Problem, Reduced, Settings, Status, distribute, paper_active_set,
 };
-use nalgebra::{DMatrix, DVector};
-
-use problems::arm;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers
@@ -62,25 +59,15 @@ fn paper_raw(p: &Problem) -> (Status, usize, Vec<String>) {
 /// True once `balanced` (which the dispatcher uses to fill in an infeasible answer) is
 /// implemented; while it is a stub, an infeasible `paper` result cannot go through
 /// `distribute` (the dispatcher indexes the empty force list), so those checks are skipped.
-fn balanced_available() -> bool {
-    let a = arm("a0", DMatrix::identity(1, 1), DVector::zeros(1), Some(10.0));
-    let p = Problem::new(DVector::from_element(1, 1.0), vec![a]).unwrap();
-    solve(&p, Method::Balanced).wrenches.ncols() == 1
-}
-
-/// Assert that `paper` reports `infeasible` (directly, and through `distribute` when the
-/// dispatcher can complete the answer); returns the notes.
+/// Assert that `paper` reports `infeasible`, directly and through `distribute` (which
+/// completes the answer with the balanced distribution); returns the notes.
 fn assert_infeasible(p: &Problem) -> Vec<String> {
     let (status, nf, notes) = paper_raw(p);
     assert_eq!(status, Status::Infeasible, "{notes:?}");
     assert_eq!(nf, 0, "an infeasible answer carries no forces");
-    if balanced_available() {
-        let d = paper(p);
-        assert_eq!(d.status, Status::Infeasible, "{:?}", d.notes);
-        assert!(d.powers.iter().chain(&d.multipliers.power_caps).all(|x| x.is_finite()));
-        assert!(d.cap_scale_needed.is_none_or(|s| s > 1.0));
-    } else {
-        eprintln!("note: `balanced` is a stub; skipped the dispatcher part of the infeasible check");
-    }
+    let d = paper(p);
+    assert_eq!(d.status, Status::Infeasible, "{:?}", d.notes);
+    assert!(d.powers.iter().chain(&d.multipliers.power_caps).all(|x| x.is_finite()));
+    assert!(d.cap_scale_needed.is_none_or(|s| s > 1.0));
     notes
 }

@@ -5,7 +5,6 @@
 #![cfg(feature = "sim")]
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use coload::experiment::Experiment;
 use coload::report::summary::RunStatus;
@@ -229,11 +228,9 @@ fn every_shipped_experiment_still_plans_and_the_check_is_cheap() {
     for file in names {
         let exp = Experiment::load(&file).unwrap_or_else(|e| panic!("{e}"));
         let p = plan(exp, Some(&out_dir("reach_shipped"))).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-        let t0 = Instant::now();
         let r = reach::check(&p).unwrap_or_else(|f| panic!("{}: {f}", file.display()));
-        let ms = t0.elapsed().as_secs_f64() * 1e3;
         println!(
-            "{}: {} samples every {:.4} s, {} IK iterations, worst condition {:?}, {ms:.1} ms (debug build)",
+            "{}: {} samples every {:.4} s, {} IK iterations, worst condition {:?}",
             file.display(),
             r.samples,
             r.interval,

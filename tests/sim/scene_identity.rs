@@ -5,7 +5,6 @@
 #![cfg(feature = "sim")]
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use coload::sim::scene::size::MAX_BODIES;
 use coload::sim::scene::{Scene, SceneError};
@@ -55,7 +54,6 @@ fn a_scene_of_too_many_bodies_is_refused_before_mujoco_compiles_it() {
     xml.push_str("</worldbody></mujoco>");
     let path = dir.join("big.xml");
     std::fs::write(&path, &xml).unwrap();
-    let t0 = Instant::now();
     let e = Scene::load(&path).unwrap_err();
     assert!(matches!(e, SceneError::Invalid { .. }), "{e}");
     let msg = e.to_string();
@@ -67,5 +65,4 @@ fn a_scene_of_too_many_bodies_is_refused_before_mujoco_compiles_it() {
     assert!(msg.contains("20200 bodies"), "{msg}");
     let e = Scene::from_xml(&xml, "generated", 1e6).unwrap_err().to_string();
     assert!(e.contains("100000 bodies"), "{e}");
-    println!("refused in {:?}", t0.elapsed());
 }

@@ -184,10 +184,6 @@ fn agrees_with_dual_and_socp_methods() {
             let p = with_caps(&w, &arms, &caps);
             let d = paper(&p);
             let q = solve(&p, method);
-            if case == 0 && q.status != Status::Optimal {
-                eprintln!("note: `{method}` did not return an optimum ({:?}); comparison skipped", q.notes);
-                break;
-            }
             assert_eq!(q.status, Status::Optimal, "{method}: {:?}", q.notes);
             assert_relative_eq!(d.total_power, q.total_power, max_relative = rel_power);
             assert!(

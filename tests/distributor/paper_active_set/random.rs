@@ -11,7 +11,7 @@ use super::oracle::Oracle;
 use super::problems::{
     arm, check_kkt, feasible_binding_caps, random_arms, unconstrained_powers, with_caps,
 };
-use super::{balanced_available, paper, paper_raw, solve};
+use super::{paper, paper_raw, solve};
 
 // ---------------------------------------------------------------------------------------------
 // KKT on random problems, N up to 6, m = 6 and m = 3, with binding caps
@@ -128,9 +128,6 @@ proptest! {
             let any_zero = caps.contains(&Some(0.0));
             prop_assert!(caps.iter().all(|c| c.is_some()), "infeasible with an uncapped arm: {notes:?}");
             prop_assert!(any_zero || Oracle::new(&p).certifies_infeasible(), "no certificate: {notes:?}");
-        }
-        if status == Status::Infeasible && !balanced_available() {
-            return Ok(());
         }
         let d = paper(&p);
         prop_assert!(d.powers.iter().chain(&d.multipliers.power_caps).all(|x| x.is_finite()));
