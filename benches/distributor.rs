@@ -10,44 +10,26 @@
 //!   iterations, the control-loop usage (no allocation for `unconstrained` and `equal` once
 //!   warm). Both return the same distribution.
 //!
-//! Problems: random well-conditioned 6 x 6 Jacobians and biases (tests/distributor/common.rs), the object
-//! wrench of a 2 kg box plus a random disturbance; caps at 0.8 x the unconstrained per-arm
-//! power for every third arm (so caps bind) and 3 x for the rest. `paper` is exponential in
+//! Problems: `coload::distributor::random::capped_problem` (random well-conditioned 6 x 6
+//! Jacobians, biases and object wrench; caps at 0.8 x the unconstrained per-arm power for
+//! every third arm, so caps bind, and 3 x for the rest), the problems `coload scaling` times. `paper` is exponential in
 //! N: it runs up to N = 8 (N = 16 would visit up to 65,536 subsets). About 70 cases at
 //! ~2 s each: under 5 minutes in all (`-- --measurement-time 3` for steadier medians: ~5 min).
-
-#[path = "../tests/distributor/common.rs"]
-mod common;
 
 use std::hint::black_box;
 use std::time::Duration;
 
-use coload::distributor::{Arm, Distributor, Method, Problem, Settings, distribute};
+use coload::distributor::random::capped_problem;
+use coload::distributor::{Distributor, Method, Settings, distribute};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 
 const SIZES: [usize; 6] = [3, 4, 8, 16, 32, 64];
-
-/// A seeded problem with binding caps.
-pub fn capped_problem(n_arms: usize, seed: u64) -> Problem {
-    let p = common::random_problem(seed, n_arms, 6, 6);
-    let d = distribute(&p, Method::Unconstrained, &Settings::default()).unwrap();
-    let arms: Vec<Arm> = p
-        .arms()
-        .iter()
-        .enumerate()
-        .map(|(k, a)| {
-            let f = if k % 3 == 0 { 0.8 } else { 3.0 };
-            a.clone().with_power_cap(f * d.powers[k])
-        })
-        .collect();
-    Problem::new(p.object_wrench().clone(), arms).unwrap()
-}
 
 fn methods(c: &mut Criterion) {
     let settings = Settings::default();
     let mut g = c.benchmark_group("distribute");
     for n in SIZES {
-        let p = capped_problem(n, 42 + n as u64);
+        let p = capped_problem(n, 42 + n as u64).unwrap();
         for m in Method::ALL {
             if m == Method::Paper && n > 8 {
                 continue;

@@ -28,6 +28,7 @@ pub mod internal;
 pub mod limits;
 pub mod paper_active_set;
 pub mod problem;
+pub mod random;
 pub mod reduced;
 pub mod solution;
 pub mod spec;

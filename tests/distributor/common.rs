@@ -12,27 +12,15 @@ pub fn rng(seed: u64) -> ChaCha8Rng {
 }
 
 /// A random m x n matrix with entries in [-1, 1] plus `diag` on the leading diagonal, which
-/// keeps it well conditioned.
+/// keeps it well conditioned (the library's generator).
 pub fn random_jacobian(rng: &mut ChaCha8Rng, m: usize, n: usize, diag: f64) -> DMatrix<f64> {
-    let mut j = DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0));
-    for i in 0..m.min(n) {
-        j[(i, i)] += diag;
-    }
-    j
+    coload::distributor::random::random_jacobian(rng, m, n, diag)
 }
 
-/// A random problem with N arms, task dimension m, n joints per arm, non-zero biases.
+/// A random problem with N arms, task dimension m, n joints per arm, non-zero biases (the
+/// library's generator, `coload::distributor::random`).
 pub fn random_problem(seed: u64, n_arms: usize, m: usize, n: usize) -> Problem {
-    let mut r = rng(seed);
-    let arms = (0..n_arms)
-        .map(|k| {
-            let j = random_jacobian(&mut r, m, n, 2.0);
-            let c = DVector::from_fn(n, |_, _| r.random_range(-3.0..3.0));
-            Arm::new(format!("a{k}"), j, c)
-        })
-        .collect();
-    let w = DVector::from_fn(m, |_, _| r.random_range(-10.0..10.0));
-    Problem::new(w, arms).unwrap()
+    coload::distributor::random::random_problem(seed, n_arms, m, n).unwrap()
 }
 
 /// Solve with the default settings (which are valid, so this cannot fail on input).
