@@ -99,6 +99,11 @@ enum Command {
         /// Override the experiment's distributor method.
         #[arg(long, short, value_parser = parse_method)]
         method: Option<Method>,
+        /// Override any experiment key by its dotted path (repeatable, applied in order after
+        /// --duration and --method): `--set arms.a1.power_cap=300`, `--set object.mass=2.2`,
+        /// `--set trajectory.waypoints.0.position=[0,0,0.1]`. VALUE is a YAML scalar or flow list.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = coload::experiment::Override::from_assignment)]
+        set: Vec<coload::experiment::Override>,
         /// Output format of the printed summary.
         #[arg(long, short, value_enum, default_value = "table")]
         format: Format,
@@ -252,7 +257,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
         }
         #[cfg(feature = "sim")]
-        Command::Run { experiment, out, duration, method, format, quiet, strict } => run_experiment(&experiment, out, duration, method, format, quiet, strict),
+        Command::Run { experiment, out, duration, method, set, format, quiet, strict } => {
+            let overrides = coload::experiment::Overrides { duration, method, set };
+            run_experiment(&experiment, out, &overrides, format, quiet, strict)
+        }
         Command::Inspect { file, format, verify } => {
             let mut report = coload::record::inspect(&file)?;
             if verify {
@@ -292,8 +300,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 fn run_experiment(
     file: &std::path::Path,
     out: Option<PathBuf>,
-    duration: Option<f64>,
-    method: Option<Method>,
+    overrides: &coload::experiment::Overrides,
     format: Format,
     quiet: bool,
     strict: bool,
@@ -309,7 +316,7 @@ fn run_experiment(
     use coload::sim::run::{RunOptions, run_in_folder};
     use coload::sim::run::plan;
 
-    let exp = Experiment::load(file)?.with_overrides(&coload::experiment::Overrides { duration, method, set: Vec::new() })?;
+    let exp = Experiment::load(file)?.with_overrides(overrides)?;
     let plan = plan(exp, out.as_deref())?;
     // SIGINT (Ctrl-C), SIGTERM (timeout, kill, Slurm, container stops) and SIGHUP stop the
     // run cleanly after the current step; a second one of the same kind while finishing

@@ -141,24 +141,31 @@ impl Experiment {
     }
 
     /// Where the value at `field` came from: `(Some(i), _)` when override `i` gave it (or
-    /// part of it), else the mark of its key in the file.
+    /// part of it), else the mark of its key in the file. Of several overrides on the path
+    /// (`--set trajectory={..}` then `--set trajectory.waypoints.1.time=..`), the deepest
+    /// node's.
     fn origin(&self, field: &str) -> (Option<usize>, Mark) {
         let mut node = &self.tree;
         let mut mark = Mark::File { line: 1, column: 1 };
+        let mut deepest = None;
         for step in split_path(field) {
             let next = match &node.value {
                 Value::Map(_) => node.entry(&step).map(|(k, v)| (k.mark, v)),
                 Value::Seq(items) => step.parse::<usize>().ok().and_then(|i| items.get(i)).map(|v| (v.mark, v)),
                 Value::Scalar { .. } => None,
             };
-            let Some((m, v)) = next else { return (None, mark) };
-            if let Mark::Given(i) = m {
-                return (Some(i), m);
+            let Some((m, v)) = next else { return (deepest, mark) };
+            for n in [m, v.mark] {
+                if let Mark::Given(i) = n {
+                    deepest = Some(i);
+                }
             }
-            mark = m;
+            if deepest.is_none() {
+                mark = m;
+            }
             node = v;
         }
-        (given(node), mark)
+        (given(node).or(deepest), mark)
     }
 
     /// An [`ExperimentError::Invalid`] at `field` ([`ExperimentError::Override`] when an

@@ -1,15 +1,18 @@
-//! Values given outside the experiment file (`coload run --duration`, `--method`; a coming
+//! Values given outside the experiment file (`coload run --duration`, `--method`,
 //! `--set KEY=VALUE`): each is an [`Override`] of one dotted key with a YAML value, applied to
 //! the file's YAML tree before the typed parse and the checks. Every node an override brings
 //! keeps its origin, so an error in it, found while parsing or later against the scene, names
 //! the override (`--method paper`) and not a line of the file.
 
+use serde::{Deserialize, Serialize};
+
 use super::load::{Experiment, ExperimentError};
 use crate::distributor::Method;
 use crate::yaml_guard::{self, Mark, Node};
 
-/// One value given outside the file.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// One value given outside the file. Serialised as `{key, value, origin}` (the summary's and
+/// the MCAP metadata's `overrides`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Override {
     /// Dotted key path in the file's terms (`duration`, `distributor.method`,
     /// `arms.a1.power_cap`, `trajectory.waypoints.0.time`: list items by number from 0).
@@ -59,6 +62,24 @@ impl Overrides {
 }
 
 impl Override {
+    /// The override of `coload run --set KEY=VALUE`: `text` split at its first `=` (a value may
+    /// hold further `=`), the origin `--set KEY=VALUE`.
+    ///
+    /// # Errors
+    /// When `text` has no `=` or nothing before it (the message says how to write it).
+    pub fn from_assignment(text: &str) -> Result<Override, String> {
+        let Some((key, value)) = text.split_once('=') else {
+            return Err(format!(
+                "`{text}` has no `=`; write KEY=VALUE with a dotted key, e.g. `--set arms.a1.power_cap=300` or `--set trajectory.period=2`"
+            ));
+        };
+        let key = key.trim();
+        if key.is_empty() {
+            return Err(format!("`{text}` has no key before `=`; write KEY=VALUE, e.g. `--set distributor.method=socp`"));
+        }
+        Ok(Override { key: key.to_owned(), value: value.to_owned(), origin: format!("--set {text}") })
+    }
+
     /// Put this override (number `index` in the experiment's list) into `root`.
     ///
     /// # Errors

@@ -185,6 +185,9 @@ pub struct RunSummary {
     pub realtime_factor: Option<f64>,
     pub model: String,
     pub seed: u64,
+    /// The values given outside the experiment file (`--duration`, `--method`, `--set`), in
+    /// the order applied, each `{key, value, origin}`; empty when none.
+    pub overrides: Vec<crate::experiment::Override>,
     /// What a reader of the figures must know; empty when nothing.
     pub warnings: Vec<Warning>,
     pub tracking: Option<Tracking>,
@@ -222,6 +225,9 @@ pub fn render_table(s: &RunSummary) -> String {
         let _ = write!(o, "   WARNINGS {}", s.warnings.len());
     }
     o.push('\n');
+    if !s.overrides.is_empty() {
+        let _ = writeln!(o, "overrides: {}", s.overrides.iter().map(|v| v.origin.as_str()).collect::<Vec<_>>().join("  "));
+    }
     if let Some(r) = &s.reason {
         let _ = writeln!(o, "reason: {r}");
     }

@@ -6,5 +6,6 @@
 mod errors;
 mod guard;
 mod overrides;
+mod set_flag;
 mod shape;
 mod trajectory;

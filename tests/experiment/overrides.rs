@@ -91,3 +91,63 @@ fn set_style_overrides_fit() {
         }
     }
 }
+
+#[test]
+fn set_assignments_split_at_the_first_equals_sign() {
+    let o = Override::from_assignment("trajectory.orientation={axis: [0, 0, 1], amplitude_deg: 5, period: 4}").unwrap();
+    assert_eq!(o.key, "trajectory.orientation");
+    assert_eq!(o.value, "{axis: [0, 0, 1], amplitude_deg: 5, period: 4}");
+    assert_eq!(o.origin, "--set trajectory.orientation={axis: [0, 0, 1], amplitude_deg: 5, period: 4}");
+    // Only the first `=` splits: a value may hold more.
+    let o = Override::from_assignment("description=a=b").unwrap();
+    assert_eq!((o.key.as_str(), o.value.as_str()), ("description", "a=b"));
+    // An empty value is YAML's null.
+    assert_eq!(Override::from_assignment("timestep=").unwrap().value, "");
+    let e = Override::from_assignment("arms.a1.power_cap").unwrap_err();
+    assert!(e.contains("has no `=`") && e.contains("KEY=VALUE") && e.contains("--set arms.a1.power_cap=300"), "{e}");
+    let e = Override::from_assignment("=3").unwrap_err();
+    assert!(e.contains("no key before `=`"), "{e}");
+}
+
+#[test]
+fn keys_the_file_lacks_are_added_when_valid_and_refused_with_the_choices_when_not() {
+    // FILE has no `arms:` and no `object:` section.
+    let o = Overrides { set: vec![set("arms.a1.power_cap", "300"), set("object.mass", "2.2")], ..Overrides::default() };
+    let e = exp(FILE).with_overrides(&o).unwrap();
+    assert_eq!(e.spec.arms["a1"].power_cap, Some(300.0));
+    assert_eq!(e.spec.object.mass, Some(2.2));
+    let (origin, field, message) = refused(FILE, Overrides { set: vec![set("arms.a1.power_cup", "300")], ..Overrides::default() });
+    assert_eq!((origin.as_str(), field.as_str()), ("--set arms.a1.power_cup=300", "arms.a1.power_cup"));
+    assert!(message.contains("unknown field `power_cup`") && message.contains("`power_cap`, `torque_limit`, `weight`"), "{message}");
+    let (_, field, message) = refused(FILE, Overrides { set: vec![set("objekt.mass", "2")], ..Overrides::default() });
+    assert_eq!(field, "objekt");
+    assert!(message.contains("unknown field `objekt`") && message.contains("`object`") && message.contains("`arms`"), "{message}");
+    // A value checked after the parse names the override too.
+    let (origin, _, message) = refused(FILE, Overrides { set: vec![set("object.mass", "-1")], ..Overrides::default() });
+    assert_eq!(origin, "--set object.mass=-1");
+    assert!(message.contains("is -1 kg"), "{message}");
+}
+
+#[test]
+fn the_deepest_override_on_a_path_is_blamed() {
+    // The first override brings the whole trajectory, the second changes one time inside it:
+    // an error at that time is the second's. Before, the first override (which made the key
+    // `trajectory`) was blamed for everything below it.
+    let o = Overrides {
+        set: vec![
+            set("trajectory", "{type: waypoints, waypoints: [{time: 1}, {time: 2}]}"),
+            set("trajectory.waypoints.1.time", "0.5"),
+        ],
+        ..Overrides::default()
+    };
+    let e = exp(FILE).with_overrides(&o).unwrap();
+    let err = e.invalid("trajectory.waypoints[1].time", "not after 1 s").to_string();
+    assert_eq!(err, "--set trajectory.waypoints.1.time=0.5: `trajectory.waypoints[1].time`: not after 1 s (in x.yaml)");
+    // Its sibling is still the first override's, and the block as a whole is too.
+    let err = e.invalid("trajectory.waypoints[0].time", "m").to_string();
+    assert!(err.starts_with("--set trajectory={type"), "{err}");
+    let err = e.invalid("trajectory", "m").to_string();
+    assert!(err.starts_with("--set trajectory={type"), "{err}");
+    // A file value beside an override keeps its line.
+    assert_eq!(e.invalid("distributor.method", "m").to_string(), "x.yaml:6:3: `distributor.method`: m");
+}

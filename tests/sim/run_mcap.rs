@@ -383,3 +383,42 @@ fn a_corrupt_chunk_of_a_real_run_is_found_and_skipped() {
     assert_eq!(r.status.code(), Some(0), "{}", String::from_utf8_lossy(&r.stdout));
     assert_eq!(py_counts(&python_check(&fixed)), all);
 }
+
+#[test]
+fn the_overrides_are_in_the_metadata_and_the_summary() {
+    let dir = out_dir("overrides");
+    let out = coload()
+        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap()])
+        .args(["--duration", "0.05", "--set", "arms.a1.power_cap=300", "--set", "trajectory.orientation={axis: [0, 0, 1], amplitude_deg: 2, period: 4}"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let want = serde_json::json!([
+        {"key": "duration", "value": "0.05", "origin": "--duration 0.05"},
+        {"key": "arms.a1.power_cap", "value": "300", "origin": "--set arms.a1.power_cap=300"},
+        {"key": "trajectory.orientation", "value": "{axis: [0, 0, 1], amplitude_deg: 2, period: 4}",
+         "origin": "--set trajectory.orientation={axis: [0, 0, 1], amplitude_deg: 2, period: 4}"},
+    ]);
+    let file = dir.join("run.mcap");
+    // The crate's reader: the `coload` metadata record holds them as JSON text.
+    let meta = &read(&file).metadata["coload"];
+    let recorded: serde_json::Value = serde_json::from_str(&meta["overrides"]).unwrap();
+    assert_eq!(recorded, want);
+    // Python's independent reader sees the same record.
+    let script = "import sys, json\nfrom mcap.reader import make_reader\nr = make_reader(open(sys.argv[1], 'rb'))\n\
+                  print(json.dumps([dict(m.metadata) for m in r.iter_metadata() if m.name == 'coload']))";
+    let py = Command::new(crate::common::python()).args(["-c", script]).arg(&file).output().unwrap();
+    assert!(py.status.success(), "{}", String::from_utf8_lossy(&py.stderr));
+    let py: serde_json::Value = serde_json::from_slice(&py.stdout).unwrap();
+    assert_eq!(serde_json::from_str::<serde_json::Value>(py[0]["overrides"].as_str().unwrap()).unwrap(), want);
+    assert_eq!(json_file(&dir.join("summary.json"))["overrides"], want);
+    // A run without overrides records an empty list in both.
+    let dir = out_dir("no_overrides");
+    let file = dir.join("hold.yaml");
+    let scene = root().join("models/tri_arm.xml");
+    std::fs::write(&file, format!("name: hold\nscene: {}\nduration: 0.02\n", scene.display())).unwrap();
+    let out = coload().args(["run", file.to_str().unwrap(), "--quiet", "--out", dir.join("out").to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(read(&dir.join("out/run.mcap")).metadata["coload"]["overrides"], "[]");
+    assert_eq!(json_file(&dir.join("out/summary.json"))["overrides"], serde_json::json!([]));
+}

@@ -77,6 +77,7 @@ pub(super) fn summarise(s: &Stepper<'_>, stop: Option<Stop>, wall_s: f64, weld_t
             ModelChoice::Mujoco => "mujoco".into(),
         },
         seed: spec.seed,
+        overrides: plan.experiment.overrides.clone(),
         warnings: warnings::collect(tally, dt, spec.control.settle, weld_time_constant),
         tracking: tally.tracking(),
         wrench_agreement: tally.wrench_agreement(),

@@ -342,6 +342,8 @@ impl Observer for McapObserver {
         meta.insert("coload_version".into(), env!("CARGO_PKG_VERSION").into());
         meta.insert("mujoco_version".into(), crate::sim::version::mujoco_version());
         meta.insert("seed".into(), exp.spec.seed.to_string());
+        // The values given outside the file, as JSON `[{key, value, origin}]` (`[]` when none).
+        meta.insert("overrides".into(), serde_json::to_string(&exp.overrides)?);
         meta.insert("timestep_s".into(), plan.dt.to_string());
         meta.insert("method".into(), exp.spec.distributor.method.as_str().into());
         rec.metadata("coload", meta)?;
