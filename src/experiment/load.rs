@@ -10,6 +10,7 @@ use thiserror::Error;
 use super::locate::Position;
 use super::overrides::Override;
 use super::spec::{ArmSettings, ExperimentSpec, Feedback, Gains};
+use super::trajectory::TrajectorySpec;
 use crate::distributor::Distributor;
 use crate::yaml_guard::de::{DeError, DeErrorKind};
 use crate::yaml_guard::{self, Mark, Node, Value};
@@ -103,10 +104,15 @@ impl Experiment {
                 message,
             })?;
         }
-        let spec = match yaml_guard::de::from_node::<ExperimentSpec>(&tree) {
+        let mut spec = match yaml_guard::de::from_node::<ExperimentSpec>(&tree) {
             Ok(spec) => spec,
             Err(e) => return Err(shape_error(file, &overrides, &e)),
         };
+        // Random waypoints are drawn from the experiment's seed.
+        let seed = spec.seed;
+        if let Some(TrajectorySpec::RandomWaypoints { seed: s, .. }) = &mut spec.trajectory {
+            *s = seed;
+        }
         let exp = Experiment { file: file.to_owned(), text, spec, overrides, tree };
         exp.check()?;
         Ok(exp)
@@ -255,6 +261,17 @@ impl Experiment {
             && c.iter().any(|v| !v.is_finite())
         {
             return Err(self.invalid("object.com", "every entry must be finite (m, body frame)"));
+        }
+        if let Some(p) = &o.perturb {
+            for (key, v, unit) in [("mass", p.mass, "(relative)"), ("inertia", p.inertia, "(relative)")] {
+                if !(v.is_finite() && (0.0..1.0).contains(&v)) {
+                    return Err(self.invalid(
+                        format!("object.perturb.{key}"),
+                        format!("is {v} {unit}; it must be within [0, 1): the belief is drawn within +-{key} times the base value, which must stay positive"),
+                    ));
+                }
+            }
+            non_negative("object.perturb.com", p.com, "m")?;
         }
         if let Some(i) = o.inertia {
             let m = inertia_matrix(&i);

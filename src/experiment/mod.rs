@@ -7,14 +7,18 @@
 //! - [`locate`]: line and column of a key path in a block-style text.
 //! - [`overrides`]: values given outside the file (`--duration`, `--method`), applied to the
 //!   YAML tree before the typed parse, errors naming them.
-//! - [`trajectory`]: object reference trajectories (hold, waypoints, circle, Lissajous),
-//!   analytic pose, twist, acceleration.
+//! - [`trajectory`]: object reference trajectories (hold, waypoints, random waypoints,
+//!   circle, Lissajous), analytic pose, twist, acceleration.
+//! - [`draws`]: the seeded, portable random numbers of `seed`.
+//! - [`perturb`]: `object.perturb`, a payload belief drawn from `seed`.
 //! - [`control`]: object-level SE(3) feedback and each arm's joint acceleration.
 
 pub mod control;
+pub mod draws;
 pub mod load;
 pub mod locate;
 pub mod overrides;
+pub mod perturb;
 mod shape;
 pub mod spec;
 pub mod trajectory;

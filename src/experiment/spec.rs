@@ -31,7 +31,8 @@ pub struct ExperimentSpec {
     /// Integration step (s); default the scene's `opt.timestep`.
     #[serde(default)]
     pub timestep: Option<f64>,
-    /// Seed of everything random in the run (recorded in the summary). Default 0.
+    /// Seed of everything random in the run (`random_waypoints`, `object.perturb`; recorded in
+    /// the summary). Default 0.
     #[serde(default)]
     pub seed: u64,
     /// What the controller believes about the object.
@@ -77,6 +78,9 @@ pub struct ObjectSpec {
     /// `[ixx, iyy, izz, ixy, ixz, iyz]`, positive definite.
     #[serde(default)]
     pub inertia: Option<[f64; 6]>,
+    /// Seeded perturbation of the belief (mass, centre of mass, inertia) drawn from `seed`.
+    #[serde(default)]
+    pub perturb: Option<super::perturb::PerturbSpec>,
 }
 
 /// A number for every joint, or one list of n_k numbers.

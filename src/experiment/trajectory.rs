@@ -19,6 +19,10 @@
 //!   `R = R_i exp([phi] s)` with `phi = log(R_i^T R_{i+1})` (body-frame rotation vector,
 //!   refused at `|phi| >= pi - 1e-6`), so `w = R_i phi s'` and `wdot = R_i phi s''`. After
 //!   the last waypoint the trajectory holds it at rest.
+//! - `random_waypoints`: `count` waypoints drawn from the experiment's `seed`, waypoint `k`
+//!   (from 0) at `t_k = (k + 1) segment_time`, its offset uniform in the ball of `radius` (m)
+//!   and its rotation `exp(a theta) R_start` with `a` uniform on the sphere and `theta`
+//!   uniform on `[0, rotation]` (rad); then the `waypoints` segments (`random.rs`).
 //! - `circle`: `p = p0 + r (cos phase - 1) e1 + r sin phase e2` in the world plane `(e1, e2)`
 //!   (`xy`: x, y; `xz` (default): x, z; `yz`: y, z), with rate `phase' = omega S(t / ramp)`,
 //!   `omega = 2 pi / period`, `S(x) = 10x^3 - 15x^4 + 6x^5` the quintic smoothstep: for
@@ -48,6 +52,7 @@
 mod error;
 mod periodic;
 mod profile;
+mod random;
 mod read;
 mod spec;
 mod waypoints;
@@ -55,6 +60,7 @@ mod waypoints;
 use nalgebra::{Vector3, Vector6};
 
 pub use error::TrajectoryError;
+pub use random::{MAX_RANDOM_ROTATION, MAX_RANDOM_WAYPOINTS};
 pub use spec::{CirclePlane, OrientationSpec, TrajectorySpec, WaypointSpec};
 
 use error::ROOT;
@@ -105,6 +111,9 @@ impl Trajectory {
         let kind = match spec {
             TrajectorySpec::Hold {} => Kind::Hold,
             TrajectorySpec::Waypoints { waypoints } => Kind::Waypoints(WaypointPath::new(waypoints, start)?),
+            TrajectorySpec::RandomWaypoints { count, segment_time, radius, rotation, seed } => {
+                Kind::Waypoints(random::path(*count, *segment_time, *radius, *rotation, *seed, start)?)
+            }
             TrajectorySpec::Circle { radius, period, plane, ramp, orientation } => {
                 Kind::Circle(CirclePath::new(*radius, *period, *plane, *ramp, orientation.as_ref())?)
             }

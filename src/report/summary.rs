@@ -160,6 +160,33 @@ pub struct SolverSummary {
     pub iteration_limit_steps: usize,
 }
 
+/// A payload: mass (kg), centre of mass (m, body frame) and inertia about it (kg m^2, body
+/// frame, `[ixx, iyy, izz, ixy, ixz, iyz]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PayloadSummary {
+    pub mass: f64,
+    pub com: [f64; 3],
+    pub inertia: [f64; 6],
+}
+
+impl PayloadSummary {
+    /// From a mass, a centre of mass and a (symmetric) inertia matrix.
+    pub fn new(mass: f64, com: &nalgebra::Vector3<f64>, i: &nalgebra::Matrix3<f64>) -> PayloadSummary {
+        PayloadSummary { mass, com: [com.x, com.y, com.z], inertia: [i[(0, 0)], i[(1, 1)], i[(2, 2)], i[(0, 1)], i[(0, 2)], i[(1, 2)]] }
+    }
+}
+
+/// `belief` of the summary: the payload the native controller used (`object` beliefs and
+/// `object.perturb` applied) and the scene's, which MuJoCo simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Belief {
+    pub mass: f64,
+    pub com: [f64; 3],
+    pub inertia: [f64; 6],
+    /// The scene's payload.
+    pub scene: PayloadSummary,
+}
+
 /// The whole `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
@@ -188,6 +215,9 @@ pub struct RunSummary {
     /// The values given outside the experiment file (`--duration`, `--method`, `--set`), in
     /// the order applied, each `{key, value, origin}`; empty when none.
     pub overrides: Vec<crate::experiment::Override>,
+    /// The payload the controller believed and the scene's; `null` with `control.model: mujoco`
+    /// (the controller then uses MuJoCo's model, the scene's payload).
+    pub belief: Option<Belief>,
     /// What a reader of the figures must know; empty when nothing.
     pub warnings: Vec<Warning>,
     pub tracking: Option<Tracking>,

@@ -81,6 +81,32 @@ pub enum TrajectoryError {
         angle_deg: f64,
     },
 
+    /// A magnitude is past its largest allowed value.
+    #[error("`{field}` is {value} {unit}; it must be less than {max} {unit} ({fix})")]
+    TooLarge {
+        /// Path of the field, e.g. `trajectory.rotation`.
+        field: String,
+        /// The value found, in `unit`.
+        value: f64,
+        /// The bound (exclusive), in `unit`.
+        max: f64,
+        /// Unit of the field as written in the file (`rad`).
+        unit: &'static str,
+        /// Why the bound.
+        fix: &'static str,
+    },
+
+    /// A `random_waypoints` trajectory asks for no waypoint or for too many.
+    #[error("`{field}` is {count}; give from 1 to {max} waypoints")]
+    CountOutOfRange {
+        /// Path of the field, `trajectory.count`.
+        field: String,
+        /// The count found.
+        count: usize,
+        /// The largest count allowed.
+        max: usize,
+    },
+
     /// A `waypoints` trajectory lists no waypoint.
     #[error("`{field}` is empty; list at least one waypoint, or use `type: hold` to stay still")]
     NoWaypoints {
@@ -100,6 +126,8 @@ impl TrajectoryError {
             | TrajectoryError::Negative { field, .. }
             | TrajectoryError::TimeNotIncreasing { field, .. }
             | TrajectoryError::ZeroAxis { field }
+            | TrajectoryError::TooLarge { field, .. }
+            | TrajectoryError::CountOutOfRange { field, .. }
             | TrajectoryError::RotationAmbiguous { field, .. }
             | TrajectoryError::NoWaypoints { field } => field,
         }

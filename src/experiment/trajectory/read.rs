@@ -20,13 +20,14 @@ use super::spec::{CirclePlane, OrientationSpec, TrajectorySpec, WaypointSpec};
 enum Kind {
     Hold,
     Waypoints,
+    RandomWaypoints,
     Circle,
     Lissajous,
 }
 
 /// Every key of some kind (in the order the README lists them).
 const ANY: &[&str] =
-    &["type", "waypoints", "radius", "period", "plane", "amplitude", "frequency_hz", "phase_deg", "ramp", "orientation"];
+    &["type", "waypoints", "count", "segment_time", "radius", "rotation", "period", "plane", "amplitude", "frequency_hz", "phase_deg", "ramp", "orientation"];
 
 impl Kind {
     /// The keys of this kind.
@@ -34,6 +35,7 @@ impl Kind {
         match self {
             Kind::Hold => &["type"],
             Kind::Waypoints => &["type", "waypoints"],
+            Kind::RandomWaypoints => &["type", "count", "segment_time", "radius", "rotation"],
             Kind::Circle => &["type", "radius", "period", "plane", "ramp", "orientation"],
             Kind::Lissajous => &["type", "amplitude", "frequency_hz", "phase_deg", "ramp", "orientation"],
         }
@@ -67,7 +69,7 @@ impl<'de> Visitor<'de> for Block {
     type Value = TrajectorySpec;
 
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("a trajectory block with `type: hold`, `waypoints`, `circle` or `lissajous` and its keys")
+        f.write_str("a trajectory block with `type: hold`, `waypoints`, `random_waypoints`, `circle` or `lissajous` and its keys")
     }
 
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<TrajectorySpec, A::Error> {
@@ -76,11 +78,15 @@ impl<'de> Visitor<'de> for Block {
         let mut waypoints: Option<Vec<WaypointSpec>> = None;
         let (mut radius, mut period, mut plane, mut ramp, mut orientation) = (None, None, None, None, None);
         let (mut amplitude, mut frequency_hz, mut phase_deg) = (None, None, None);
+        let (mut count, mut segment_time, mut rotation) = (None, None, None);
         while let Some(key) = map.next_key_seed(Key(kind))? {
             seen.push(key);
             match key {
                 "type" => kind = Some(map.next_value::<Kind>()?),
                 "waypoints" => waypoints = Some(map.next_value()?),
+                "count" => count = Some(map.next_value::<usize>()?),
+                "segment_time" => segment_time = Some(map.next_value::<f64>()?),
+                "rotation" => rotation = Some(map.next_value::<f64>()?),
                 "radius" => radius = Some(map.next_value::<f64>()?),
                 "period" => period = Some(map.next_value::<f64>()?),
                 "plane" => plane = Some(map.next_value::<CirclePlane>()?),
@@ -105,6 +111,13 @@ impl<'de> Visitor<'de> for Block {
         Ok(match kind {
             Kind::Hold => TrajectorySpec::Hold {},
             Kind::Waypoints => TrajectorySpec::Waypoints { waypoints: need(waypoints, "waypoints")? },
+            Kind::RandomWaypoints => TrajectorySpec::RandomWaypoints {
+                count: need(count, "count")?,
+                segment_time: need(segment_time, "segment_time")?,
+                radius: need(radius, "radius")?,
+                rotation: need(rotation, "rotation")?,
+                seed: 0,
+            },
             Kind::Circle => TrajectorySpec::Circle {
                 radius: need(radius, "radius")?,
                 period: need(period, "period")?,

@@ -19,6 +19,24 @@ pub enum TrajectorySpec {
         /// The waypoints in strictly increasing `time` (all > 0); at least one.
         waypoints: Vec<WaypointSpec>,
     },
+    /// `type: random_waypoints`: `count` waypoints drawn from the experiment's `seed`, one every
+    /// `segment_time`, each within `radius` of the start position and `rotation` of the start
+    /// orientation (see `trajectory/random.rs`); minimum-jerk segments as `waypoints`.
+    RandomWaypoints {
+        /// Number of waypoints, 1 to `MAX_RANDOM_WAYPOINTS` (100,000).
+        count: usize,
+        /// Time (s) from one waypoint to the next (and from the start to the first), `> 0`.
+        segment_time: f64,
+        /// Largest distance (m) of a waypoint from the start position, `>= 0`.
+        radius: f64,
+        /// Largest rotation angle (rad) of a waypoint from the start orientation, in
+        /// `[0, (pi - 1e-6) / 2)`.
+        rotation: f64,
+        /// The experiment's top-level `seed` (set when the experiment is read; not a key of
+        /// the block).
+        #[serde(skip)]
+        seed: u64,
+    },
     /// `type: circle`: the reference point `O` runs round a circle through the start position
     /// at a rate that rises smoothly from zero over `ramp`; periodic, never ends.
     Circle {

@@ -39,49 +39,59 @@ pub(crate) struct WaypointPath {
     offsets: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
+/// One waypoint, validated: time (s), position offset (m, world) and rotation vector (rad,
+/// world) from the start pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Waypoint {
+    pub(crate) time: f64,
+    pub(crate) offset: Vector3<f64>,
+    pub(crate) rotation: Vector3<f64>,
+}
+
 impl WaypointPath {
     /// Validate `spec` and anchor it at `start`.
     pub(crate) fn new(spec: &[WaypointSpec], start: &Pose) -> Result<WaypointPath, TrajectoryError> {
         if spec.is_empty() {
             return Err(TrajectoryError::NoWaypoints { field: format!("{ROOT}.waypoints") });
         }
-        let mut poses = vec![*start];
-        let mut offsets = Vec::with_capacity(spec.len());
-        let mut segments = Vec::with_capacity(spec.len());
+        let field = |k: usize, name: &str| format!("{ROOT}.waypoints[{k}].{name}");
+        let mut list = Vec::with_capacity(spec.len());
         let mut previous_time = 0.0;
         for (k, w) in spec.iter().enumerate() {
-            let field = |name: &str| format!("{ROOT}.waypoints[{k}].{name}");
-            let time = finite(&|| field("time"), w.time)?;
+            let time = finite(&|| field(k, "time"), w.time)?;
             if time <= previous_time {
-                return Err(TrajectoryError::TimeNotIncreasing { field: field("time"), time, previous: previous_time });
+                return Err(TrajectoryError::TimeNotIncreasing { field: field(k, "time"), time, previous: previous_time });
             }
             let mut dp = Vector3::zeros();
             let mut rv = Vector3::zeros();
             for i in 0..3 {
-                dp[i] = finite(&|| format!("{}[{i}]", field("position")), w.position[i])?;
-                rv[i] = finite(&|| format!("{}[{i}]", field("rotation_deg")), w.rotation_deg[i])?.to_radians();
+                dp[i] = finite(&|| format!("{}[{i}]", field(k, "position")), w.position[i])?;
+                rv[i] = finite(&|| format!("{}[{i}]", field(k, "rotation_deg")), w.rotation_deg[i])?.to_radians();
             }
-            let pose = Pose::new(so3_exp(&rv) * start.rot, start.pos + dp);
+            list.push(Waypoint { time, offset: dp, rotation: rv });
+            previous_time = time;
+        }
+        WaypointPath::through(&list, start, &|k| field(k, "rotation_deg"))
+    }
+
+    /// The path through `list` (finite, times strictly increasing from above 0, at least one
+    /// waypoint) from `start`; `field(k)` names waypoint `k`'s rotation in an error.
+    pub(crate) fn through(list: &[Waypoint], start: &Pose, field: &dyn Fn(usize) -> String) -> Result<WaypointPath, TrajectoryError> {
+        let mut poses = vec![*start];
+        let mut offsets = Vec::with_capacity(list.len());
+        let mut segments = Vec::with_capacity(list.len());
+        let mut previous_time = 0.0;
+        for (k, w) in list.iter().enumerate() {
+            let pose = Pose::new(so3_exp(&w.rotation) * start.rot, start.pos + w.offset);
             let prev = poses[k];
             let phi = so3_log(&(prev.rot.transpose() * pose.rot));
             if phi.norm() >= MAX_SEGMENT_ANGLE {
-                return Err(TrajectoryError::RotationAmbiguous {
-                    field: field("rotation_deg"),
-                    index: k,
-                    angle_deg: phi.norm().to_degrees(),
-                });
+                return Err(TrajectoryError::RotationAmbiguous { field: field(k), index: k, angle_deg: phi.norm().to_degrees() });
             }
-            segments.push(Segment {
-                t0: previous_time,
-                t1: time,
-                pos0: prev.pos,
-                delta: pose.pos - prev.pos,
-                rot0: prev.rot,
-                phi,
-            });
+            segments.push(Segment { t0: previous_time, t1: w.time, pos0: prev.pos, delta: pose.pos - prev.pos, rot0: prev.rot, phi });
             poses.push(pose);
-            offsets.push((dp, rv));
-            previous_time = time;
+            offsets.push((w.offset, w.rotation));
+            previous_time = w.time;
         }
         Ok(WaypointPath { segments, poses, offsets })
     }

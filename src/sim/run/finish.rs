@@ -5,7 +5,7 @@ use std::error::Error;
 
 use super::Stop;
 use crate::experiment::spec::ModelChoice;
-use crate::report::summary::{RunStatus, RunSummary, Total, steps_to_time};
+use crate::report::summary::{Belief, PayloadSummary, RunStatus, RunSummary, Total, steps_to_time};
 use crate::report::warnings;
 use crate::sim::run::plan::RunPlan;
 
@@ -78,6 +78,11 @@ pub(super) fn summarise(s: &Stepper<'_>, stop: Option<Stop>, wall_s: f64, weld_t
         },
         seed: spec.seed,
         overrides: plan.experiment.overrides.clone(),
+        belief: (!mujoco_model).then(|| {
+            let (b, s) = (&plan.native.object, &plan.scene_object);
+            let PayloadSummary { mass, com, inertia } = PayloadSummary::new(b.mass, &b.com, &b.inertia);
+            Belief { mass, com, inertia, scene: PayloadSummary::new(s.mass, &s.com, &s.inertia) }
+        }),
         warnings: warnings::collect(tally, dt, spec.control.settle, weld_time_constant),
         tracking: tally.tracking(),
         wrench_agreement: tally.wrench_agreement(),

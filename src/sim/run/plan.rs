@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 use crate::sim::native::{self, NativeBuildError, NativeScene};
 use crate::sim::scene::{Names, ObjectJoints, Scene, SceneError};
 use crate::experiment::load::{Experiment, ExperimentError, inertia_matrix};
+use crate::experiment::perturb::{Payload, perturb};
 use crate::experiment::spec::ArmSettings;
 use crate::experiment::trajectory::{Trajectory, TrajectoryError};
 use crate::robot::{Pose, RigidObject};
@@ -83,6 +84,8 @@ pub struct RunPlan {
     pub scene: Scene,
     /// The native model, with the object beliefs applied.
     pub native: NativeScene,
+    /// The object as the scene models it (what MuJoCo simulates), before the beliefs.
+    pub scene_object: RigidObject,
     /// Arms in scene order.
     pub arms: Vec<ArmPlan>,
     /// The desired object motion.
@@ -224,7 +227,7 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     let mut native = native::build_scene(model).map_err(|source| SetupError::Native { file: file.clone(), source })?;
     let o = &spec.object;
     if spec.control.model == crate::experiment::spec::ModelChoice::Mujoco
-        && let Some(key) = [("mass", o.mass.is_some()), ("com", o.com.is_some()), ("inertia", o.inertia.is_some())].iter().find(|k| k.1).map(|k| k.0)
+        && let Some(key) = [("mass", o.mass.is_some()), ("com", o.com.is_some()), ("inertia", o.inertia.is_some()), ("perturb", o.perturb.is_some())].iter().find(|k| k.1).map(|k| k.0)
     {
         return Err(exp
             .invalid(
@@ -233,16 +236,20 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
             )
             .into());
     }
-    if o.mass.is_some() || o.com.is_some() || o.inertia.is_some() {
+    let scene_object = native.object.clone();
+    if o.mass.is_some() || o.com.is_some() || o.inertia.is_some() || o.perturb.is_some() {
         let b = &native.object;
-        let obj = RigidObject::new(
-            b.name.clone(),
-            o.mass.unwrap_or(b.mass),
-            o.com.map_or(b.com, Vector3::from),
-            o.inertia.map_or(b.inertia, |i| inertia_matrix(&i)),
-            b.kind,
-        )
-        .map_err(|e| exp.invalid("object", e.to_string()))?;
+        let mut belief = Payload {
+            mass: o.mass.unwrap_or(b.mass),
+            com: o.com.map_or(b.com, Vector3::from),
+            inertia: o.inertia.map_or(b.inertia, |i| inertia_matrix(&i)),
+        };
+        // `object.perturb`: the belief drawn from the seed around the stated (or scene) values.
+        if let Some(p) = &o.perturb {
+            belief = perturb(&belief, p, spec.seed).map_err(|e| exp.invalid("object.perturb.inertia", e.to_string()))?;
+        }
+        let obj = RigidObject::new(b.name.clone(), belief.mass, belief.com, belief.inertia, b.kind)
+            .map_err(|e| exp.invalid("object", e.to_string()))?;
         native.object = obj;
     }
     // Start pose and trajectory.
@@ -270,7 +277,7 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
     let visual_rate = Schedule::new(spec.record.visual_rate_hz, dt);
     let mut scene = scene;
     scene.set_timestep(dt);
-    let plan = RunPlan { experiment: exp, scene, native, arms, trajectory, start, reference, dt, steps, record_rate, visual_rate, out_dir };
+    let plan = RunPlan { experiment: exp, scene, native, scene_object, arms, trajectory, start, reference, dt, steps, record_rate, visual_rate, out_dir };
     // Every arm must follow the whole trajectory (reach, joint ranges, conditioning).
     if plan.experiment.spec.control.reach_check
         && let Err(f) = crate::sim::reach::check(&plan)
