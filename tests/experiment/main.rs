@@ -6,6 +6,7 @@
 mod errors;
 mod guard;
 mod overrides;
+mod perturb;
 mod set_flag;
 mod shape;
 mod trajectory;

@@ -148,3 +148,45 @@ fn overrides_apply_in_order_and_the_summary_records_them() {
     assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
     assert_eq!(summary(&out_dir)["overrides"], serde_json::json!([]));
 }
+
+#[test]
+fn the_seeded_belief_and_waypoints_reach_the_run_and_the_summary() {
+    use coload::experiment::perturb::{Payload, PerturbSpec, perturb};
+    use nalgebra::{Matrix3, Vector3};
+    let args = [
+        "--duration", "0.05",
+        "--set", "seed=3",
+        "--set", "object.perturb={mass: 0.2, com: 0.01, inertia: 0.1}",
+        "--set", "trajectory={type: random_waypoints, count: 2, segment_time: 0.02, radius: 0.002, rotation: 0.01}",
+    ];
+    let (out, out_dir, _tmp) = run("belief", "minimal.yaml", &args);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
+    let s = summary(&out_dir);
+    assert_eq!((s["status"].as_str(), s["seed"].as_u64()), (Some("completed"), Some(3)));
+    let b = &s["belief"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let v3 = |v: &serde_json::Value| Vector3::new(f(&v[0]), f(&v[1]), f(&v[2]));
+    let m3 = |v: &serde_json::Value| {
+        let i: Vec<f64> = (0..6).map(|k| f(&v[k])).collect();
+        Matrix3::new(i[0], i[3], i[4], i[3], i[1], i[5], i[4], i[5], i[2])
+    };
+    // The scene's payload (tri_arm's 2 kg box), and the belief drawn from it with seed 3.
+    let scene = Payload { mass: f(&b["scene"]["mass"]), com: v3(&b["scene"]["com"]), inertia: m3(&b["scene"]["inertia"]) };
+    assert_eq!(scene.mass, 2.0);
+    let want = perturb(&scene, &PerturbSpec { mass: 0.2, com: 0.01, inertia: 0.1 }, 3).unwrap();
+    assert_eq!(f(&b["mass"]), want.mass);
+    assert_eq!(v3(&b["com"]), want.com);
+    assert!((m3(&b["inertia"]) - want.inertia).norm() == 0.0, "{b}");
+    assert!((f(&b["mass"]) - 2.0).abs() > 1e-6, "the belief differs from the scene");
+    // Without a perturbation the belief is the scene's payload.
+    let (out, out_dir, _tmp) = run("no_belief", "minimal.yaml", &["--duration", "0.02"]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
+    let s = summary(&out_dir);
+    let scene = s["belief"]["scene"].clone();
+    let mut own = s["belief"].clone();
+    own.as_object_mut().unwrap().remove("scene");
+    assert_eq!(own, scene);
+    // With MuJoCo's model the controller holds no belief: refused, naming the key.
+    let err = refused("mujoco", "minimal.yaml", &["--set", "control.model=mujoco", "--set", "object.perturb.mass=0.1"]);
+    assert_has(&err, &["--set object.perturb.mass=0.1: `object.perturb`", "control.model: mujoco"]);
+}

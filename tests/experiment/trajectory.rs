@@ -9,6 +9,7 @@
 //! This file holds their shared fixture: the start pose, builders and the difference checks.
 
 mod motion;
+mod random;
 mod spec;
 
 use coload::experiment::trajectory::{Trajectory, TrajectoryError, TrajectorySpec};
