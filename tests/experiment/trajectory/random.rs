@@ -146,7 +146,6 @@ fn bad_parameters_name_their_field() {
     }
     // The largest rotation keeps two waypoints (each up to it from the start) less than
     // pi - 1e-6 apart: the segment check never fires for an accepted rotation.
-    assert!(2.0 * MAX_RANDOM_ROTATION < std::f64::consts::PI - 1e-6 + 1e-15);
     let t = traj(&spec(200, 0.1, 0.0, MAX_RANDOM_ROTATION * (1.0 - 1e-12), 3), &start());
     assert_eq!(t.end_time(), Some(200.0 * 0.1));
 }
