@@ -10,6 +10,7 @@ use thiserror::Error;
 use super::locate::Position;
 use super::overrides::Override;
 use super::spec::{ArmSettings, ExperimentSpec, Feedback, Gains};
+use super::trajectory::TrajectorySpec;
 use crate::distributor::Distributor;
 use crate::yaml_guard::de::{DeError, DeErrorKind};
 use crate::yaml_guard::{self, Mark, Node, Value};
@@ -103,10 +104,15 @@ impl Experiment {
                 message,
             })?;
         }
-        let spec = match yaml_guard::de::from_node::<ExperimentSpec>(&tree) {
+        let mut spec = match yaml_guard::de::from_node::<ExperimentSpec>(&tree) {
             Ok(spec) => spec,
             Err(e) => return Err(shape_error(file, &overrides, &e)),
         };
+        // Random waypoints are drawn from the experiment's seed.
+        let seed = spec.seed;
+        if let Some(TrajectorySpec::RandomWaypoints { seed: s, .. }) = &mut spec.trajectory {
+            *s = seed;
+        }
         let exp = Experiment { file: file.to_owned(), text, spec, overrides, tree };
         exp.check()?;
         Ok(exp)
@@ -141,24 +147,31 @@ impl Experiment {
     }
 
     /// Where the value at `field` came from: `(Some(i), _)` when override `i` gave it (or
-    /// part of it), else the mark of its key in the file.
+    /// part of it), else the mark of its key in the file. Of several overrides on the path
+    /// (`--set trajectory={..}` then `--set trajectory.waypoints.1.time=..`), the deepest
+    /// node's.
     fn origin(&self, field: &str) -> (Option<usize>, Mark) {
         let mut node = &self.tree;
         let mut mark = Mark::File { line: 1, column: 1 };
+        let mut deepest = None;
         for step in split_path(field) {
             let next = match &node.value {
                 Value::Map(_) => node.entry(&step).map(|(k, v)| (k.mark, v)),
                 Value::Seq(items) => step.parse::<usize>().ok().and_then(|i| items.get(i)).map(|v| (v.mark, v)),
                 Value::Scalar { .. } => None,
             };
-            let Some((m, v)) = next else { return (None, mark) };
-            if let Mark::Given(i) = m {
-                return (Some(i), m);
+            let Some((m, v)) = next else { return (deepest, mark) };
+            for n in [m, v.mark] {
+                if let Mark::Given(i) = n {
+                    deepest = Some(i);
+                }
             }
-            mark = m;
+            if deepest.is_none() {
+                mark = m;
+            }
             node = v;
         }
-        (given(node), mark)
+        (given(node).or(deepest), mark)
     }
 
     /// An [`ExperimentError::Invalid`] at `field` ([`ExperimentError::Override`] when an
@@ -248,6 +261,17 @@ impl Experiment {
             && c.iter().any(|v| !v.is_finite())
         {
             return Err(self.invalid("object.com", "every entry must be finite (m, body frame)"));
+        }
+        if let Some(p) = &o.perturb {
+            for (key, v, unit) in [("mass", p.mass, "(relative)"), ("inertia", p.inertia, "(relative)")] {
+                if !(v.is_finite() && (0.0..1.0).contains(&v)) {
+                    return Err(self.invalid(
+                        format!("object.perturb.{key}"),
+                        format!("is {v} {unit}; it must be within [0, 1): the belief is drawn within +-{key} times the base value, which must stay positive"),
+                    ));
+                }
+            }
+            non_negative("object.perturb.com", p.com, "m")?;
         }
         if let Some(i) = o.inertia {
             let m = inertia_matrix(&i);
