@@ -1,5 +1,6 @@
 //! Experiments: what one run does (scene, object, arms, trajectory, method, control, recording),
-//! read from YAML, and the pure parts of the control loop (trajectories, object feedback).
+//! read from YAML, and the object reference trajectories. The control law the YAML configures
+//! is `robot::control`.
 //! Nothing here calls MuJoCo; `sim/run.rs` executes an experiment.
 //!
 //! - [`spec`]: the YAML schema (every key documented in `experiments/README.md`).
@@ -9,9 +10,7 @@
 //!   YAML tree before the typed parse, errors naming them.
 //! - [`trajectory`]: object reference trajectories (hold, waypoints, circle, Lissajous),
 //!   analytic pose, twist, acceleration.
-//! - [`control`]: object-level SE(3) feedback and each arm's joint acceleration.
 
-pub mod control;
 pub mod load;
 pub mod locate;
 pub mod overrides;

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::trajectory::TrajectorySpec;
 use crate::distributor::{Method, Settings};
+use crate::robot::control::PoseGains;
 
 /// The whole file.
 #[derive(Debug, Clone, Deserialize)]
@@ -224,13 +225,29 @@ pub struct Gains {
 pub enum Feedback {
     /// Pure feed-forward: the commanded acceleration is the trajectory's.
     None,
-    /// PD on the SE(3) pose error (see `experiment::control`).
+    /// PD on the SE(3) pose error (see `robot::control`).
     Pd {
         /// Gains on the position error of `O`.
         position: Gains,
         /// Gains on the orientation error.
         orientation: Gains,
     },
+}
+
+impl Feedback {
+    /// The gains the control law takes (`robot::control::commanded_acceleration`); `None` for
+    /// pure feed-forward.
+    pub fn pose_gains(&self) -> Option<PoseGains> {
+        match *self {
+            Feedback::None => None,
+            Feedback::Pd { position, orientation } => Some(PoseGains {
+                kp_position: position.kp,
+                kd_position: position.kd,
+                kp_orientation: orientation.kp,
+                kd_orientation: orientation.kd,
+            }),
+        }
+    }
 }
 
 impl Default for Feedback {
@@ -368,5 +385,18 @@ pub struct RecordSpec {
 impl Default for RecordSpec {
     fn default() -> Self {
         RecordSpec { rate_hz: 100.0, visual_rate_hz: 60.0, out: None, mcap: true, writer_thread: true }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pose_gains_keep_position_and_orientation_apart() {
+        let fb = Feedback::Pd { position: Gains { kp: 1.0, kd: 2.0 }, orientation: Gains { kp: 3.0, kd: 4.0 } };
+        let want = PoseGains { kp_position: 1.0, kd_position: 2.0, kp_orientation: 3.0, kd_orientation: 4.0 };
+        assert_eq!(fb.pose_gains(), Some(want));
+        assert_eq!(Feedback::None.pose_gains(), None);
     }
 }

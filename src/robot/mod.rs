@@ -13,8 +13,11 @@
 //! - [`object`]: the held rigid object and its Newton-Euler wrench.
 //! - [`ik`]: damped least-squares inverse kinematics.
 //! - [`closed_chain`]: each arm's `q, qdot, qddot` from the object's motion and the grasps.
+//! - [`control`]: the control law: object-level SE(3) feedback and each arm's joint
+//!   acceleration (null-space damping for redundant arms).
 
 pub mod closed_chain;
+pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod ik;

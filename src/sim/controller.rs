@@ -6,7 +6,7 @@
 //! Conventions: world frame at `O` (the object body's origin), twists `[linear; angular]`,
 //! wrenches `[force; moment]`; planar scenes keep the rows `[x, z, ry]`. `J_k` is the Jacobian
 //! of arm k's end-effector point coincident with `O`, so the rigid grasp gives
-//! `J_k qddot_k + Jdot_k qdot_k = [a_O; wdot]` (`experiment::control::joint_acceleration`).
+//! `J_k qddot_k + Jdot_k qdot_k = [a_O; wdot]` (`robot::control::joint_acceleration`).
 
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 
@@ -15,8 +15,8 @@ use super::oracle::{Oracle, OracleError};
 use super::run::plan::ArmPlan;
 use super::scene::{Layout, ObjectJoints};
 use crate::distributor::{self, InputError, Problem};
-use crate::experiment::control::{SingularJacobian, joint_acceleration};
 use crate::experiment::spec::ModelChoice;
+use crate::robot::control::{SingularJacobian, joint_acceleration};
 use crate::robot::{self as rb, Pose, RigidMotion, RobotError};
 use super::native::NativeScene;
 

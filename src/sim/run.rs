@@ -3,7 +3,7 @@
 //! Each step (`mj_step1`, the controller, `mj_step2`):
 //! 1. read the state: `qpos`, `qvel`, the object's pose and twist ([`super::controller::object_state`]);
 //! 2. the desired motion from the trajectory, and the commanded object acceleration from the
-//!    SE(3) feedback (`experiment::control`);
+//!    SE(3) feedback (`robot::control`);
 //! 3. each arm's `qddot_k`, `J_k`, `C_k` and `w_obj` from the chosen model ([`Controller`]);
 //! 4. the distributor (the experiment's method); infeasible caps follow `on_infeasible`
 //!    (`balanced`: apply the balanced distribution the distributor returns and count the step;

@@ -7,6 +7,7 @@
 mod common;
 
 mod closed_chain;
+mod control;
 mod dynamics;
 mod ik;
 mod kinematics;

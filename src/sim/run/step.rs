@@ -10,10 +10,10 @@ use super::account::cap_feasibility;
 use super::actuate::{gains_hint, mujoco_divergence, write_ctrl};
 use super::{ArmTick, Observer, Stop, Tick};
 use crate::distributor::{Distributor, Status};
-use crate::experiment::control::commanded_acceleration;
 use crate::experiment::spec::InfeasiblePolicy;
 use crate::report::summary::{Accumulators, ArmStep, RunStatus};
 use crate::robot::{Pose, RigidMotion};
+use crate::robot::control::commanded_acceleration;
 use crate::robot::math::pose_error;
 use crate::sim::controller::{Controller, object_state};
 use super::measure::measure;
@@ -81,7 +81,7 @@ impl Stepper<'_> {
             None => desired_p,
             Some(o) => desired_p.of_attached_frame(o),
         };
-        let (accel, err_o) = commanded_acceleration(&desired, &pose, &twist, &spec.control.feedback);
+        let (accel, err_o) = commanded_acceleration(&desired, &pose, &twist, spec.control.feedback.pose_gains());
         let err = if to_origin.is_none() { err_o } else { pose_error(&desired_p.pose, &pose.compose(&plan.reference)) };
         let (pos_err, rot_err) = (err.fixed_rows::<3>(0).norm(), err.fixed_rows::<3>(3).norm());
         if !settling {

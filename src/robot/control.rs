@@ -1,5 +1,6 @@
-//! The pure parts of the control law: object-level feedback on SE(3) and each arm's joint
-//! acceleration from the commanded object acceleration.
+//! The control law: object-level feedback on SE(3) and each arm's joint acceleration from the
+//! commanded object acceleration, with its small dense solves (task dimension m = 6 or 3, on
+//! the stack). The experiment's YAML configures it (`experiment::spec::ControlSpec`).
 //!
 //! **Feedback.** With the desired motion `(T_d, V_d, A_d)` and the measured pose `T` and twist
 //! `V = [v; w]` of `O` (world frame), the commanded object acceleration is
@@ -21,27 +22,39 @@
 //! `qddot_k = J^+ (A - Jdot qdot) - d (I - J^+ J) qdot` with `J^+ = J^T (J J^T)^-1`, so the
 //! null-space velocity decays at rate `d` instead of drifting.
 
-use nalgebra::Vector6;
+use nalgebra::{Const, DimMin, SMatrix, SVector, Vector6};
 
-use super::spec::Feedback;
-use crate::robot::math::pose_error;
-use crate::robot::{Pose, RigidMotion};
+use super::math::pose_error;
+use super::{Pose, RigidMotion};
+
+/// Gains of the object-level PD feedback, per unit mass: stiffness `kp` (1/s^2) on the pose
+/// error and damping `kd` (1/s) on the twist error, one pair for the position of `O` and one
+/// for the orientation. The experiment's `control.feedback` gives them
+/// (`experiment::spec::Feedback::pose_gains`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseGains {
+    pub kp_position: f64,
+    pub kd_position: f64,
+    pub kp_orientation: f64,
+    pub kd_orientation: f64,
+}
 
 /// The commanded object acceleration `[a_O; wdot]` (m/s^2; rad/s^2, world frame) and the pose
-/// error `[p_d - p; log(R_d R^T)]` (m; rad).
+/// error `[p_d - p; log(R_d R^T)]` (m; rad). `gains: None` is pure feed-forward (the
+/// commanded acceleration is the desired one).
 pub fn commanded_acceleration(
     desired: &RigidMotion,
     pose: &Pose,
     twist: &Vector6<f64>,
-    feedback: &Feedback,
+    gains: Option<PoseGains>,
 ) -> (Vector6<f64>, Vector6<f64>) {
     let e = pose_error(&desired.pose, pose);
     let mut a = desired.accel;
-    if let Feedback::Pd { position, orientation } = feedback {
+    if let Some(g) = gains {
         let ev = desired.twist - twist;
         for i in 0..3 {
-            a[i] += position.kd * ev[i] + position.kp * e[i];
-            a[i + 3] += orientation.kd * ev[i + 3] + orientation.kp * e[i + 3];
+            a[i] += g.kd_position * ev[i] + g.kp_position * e[i];
+            a[i + 3] += g.kd_orientation * ev[i + 3] + g.kp_orientation * e[i + 3];
         }
     }
     (a, e)
@@ -50,81 +63,51 @@ pub fn commanded_acceleration(
 /// The joint accelerations could not be solved: the task Jacobian is (numerically) singular.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SingularJacobian {
-    /// Smallest over largest pivot magnitude of the elimination (a cheap conditioning proxy).
+    /// Smallest over largest pivot magnitude of the elimination (a cheap conditioning proxy);
+    /// 0 when a pivot is zero or not finite.
     pub pivot_ratio: f64,
 }
 
 /// Pivot ratio below which a Jacobian counts as singular.
 pub const MIN_PIVOT_RATIO: f64 = 1e-10;
 
-const MAX_M: usize = 6;
-
-/// Solve the m x m system `a x = b` in place by Gaussian elimination with partial pivoting
-/// (`a` row-major, m <= M). Returns the pivot ratio. Called with `m == M` for the task sizes
-/// 3 and 6, so that the loops have constant bounds (unrolled, no bounds checks).
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // rows r and c of one array are read and written together
-fn lu_solve<const M: usize>(a: &mut [[f64; M]; M], b: &mut [f64; M], m: usize) -> Result<(), SingularJacobian> {
+/// Solve the M x M system `a x = b` in place (`b` becomes `x`) by nalgebra's LU with partial
+/// pivoting, on the stack. Fails when the pivot ratio (smallest over largest `|U_ii|`) is below
+/// [`MIN_PIVOT_RATIO`], NaN included.
+fn lu_solve<const M: usize>(a: SMatrix<f64, M, M>, b: &mut SVector<f64, M>) -> Result<(), SingularJacobian>
+where
+    Const<M>: DimMin<Const<M>, Output = Const<M>>,
+{
+    let lu = a.lu();
+    let u = lu.u();
     let (mut pmin, mut pmax) = (f64::INFINITY, 0.0f64);
-    for c in 0..m {
-        let mut p = c;
-        for i in c + 1..m {
-            if a[i][c].abs() > a[p][c].abs() {
-                p = i;
-            }
-        }
-        a.swap(c, p);
-        b.swap(c, p);
-        let piv = a[c][c];
-        pmin = pmin.min(piv.abs());
-        pmax = pmax.max(piv.abs());
-        if piv == 0.0 || !piv.is_finite() {
+    for i in 0..M {
+        let p = u[(i, i)].abs();
+        if p == 0.0 || !p.is_finite() {
             return Err(SingularJacobian { pivot_ratio: 0.0 });
         }
-        for r in c + 1..m {
-            let f = a[r][c] / piv;
-            for k in c..m {
-                a[r][k] -= f * a[c][k];
-            }
-            b[r] -= f * b[c];
-        }
+        pmin = pmin.min(p);
+        pmax = pmax.max(p);
     }
     let ratio = pmin / pmax;
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // a NaN ratio must fail too
-    if !(ratio >= MIN_PIVOT_RATIO) {
+    if !(ratio >= MIN_PIVOT_RATIO) || !lu.solve_mut(b) {
         return Err(SingularJacobian { pivot_ratio: ratio });
-    }
-    for c in (0..m).rev() {
-        let mut s = b[c];
-        for k in c + 1..m {
-            s -= a[c][k] * b[k];
-        }
-        b[c] = s / a[c][c];
     }
     Ok(())
 }
 
-/// [`lu_solve`] specialised on the task sizes 6 and 3.
-fn solve_task(a: &mut [[f64; MAX_M]; MAX_M], b: &mut [f64; MAX_M], m: usize) -> Result<(), SingularJacobian> {
-    match m {
-        MAX_M => lu_solve::<MAX_M>(a, b, MAX_M),
-        3 => {
-            let mut a3 = [[a[0][0], a[0][1], a[0][2]], [a[1][0], a[1][1], a[1][2]], [a[2][0], a[2][1], a[2][2]]];
-            let mut b3 = [b[0], b[1], b[2]];
-            lu_solve::<3>(&mut a3, &mut b3, 3)?;
-            b[..3].copy_from_slice(&b3);
-            Ok(())
-        }
-        _ => lu_solve::<MAX_M>(a, b, m),
-    }
-}
-
 /// `qddot` of one arm (see the module docs). `jac(r, c)` gives entry (r, c) of the m x n task
-/// Jacobian at `O`; `rhs` = `A - Jdot qdot` (m entries); `qd` (n); `damping` d (1/s, used
-/// only when n > m); the result goes to `out` (n). m <= 6.
+/// Jacobian at `O`; `m` is the task dimension, 6 or 3 ([`super::TaskSpace::dim`]); `rhs` =
+/// `A - Jdot qdot` (m entries); `qd` (n); `damping` d (1/s, used only when n > m); the result
+/// goes to `out` (n). No heap allocation.
 ///
 /// # Errors
 /// [`SingularJacobian`] when `J` (or `J J^T`) has a pivot ratio below [`MIN_PIVOT_RATIO`].
+///
+/// # Panics
+/// When `m` is not 3 or 6, `n < m`, or a slice does not have its length (the caller's sizes
+/// come from the task space and the arm).
 pub fn joint_acceleration(
     jac: impl Fn(usize, usize) -> f64,
     m: usize,
@@ -134,35 +117,51 @@ pub fn joint_acceleration(
     damping: f64,
     out: &mut [f64],
 ) -> Result<(), SingularJacobian> {
-    assert!(m <= MAX_M && n >= m && rhs.len() == m && qd.len() == n && out.len() == n, "joint_acceleration: bad dimensions");
-    let mut a = [[0.0; MAX_M]; MAX_M];
-    let mut b = [0.0; MAX_M];
-    if n == m {
-        for (r, row) in a.iter_mut().enumerate().take(m) {
-            for (c, x) in row.iter_mut().enumerate().take(m) {
-                *x = jac(r, c);
-            }
-        }
-        b[..m].copy_from_slice(rhs);
-        solve_task(&mut a, &mut b, m)?;
-        out.copy_from_slice(&b[..m]);
+    assert!(
+        (m == 3 || m == 6) && n >= m && rhs.len() == m && qd.len() == n && out.len() == n,
+        "joint_acceleration: bad dimensions"
+    );
+    if m == 6 {
+        arm_joint_acceleration::<6>(&jac, n, rhs, qd, damping, out)
+    } else {
+        arm_joint_acceleration::<3>(&jac, n, rhs, qd, damping, out)
+    }
+}
+
+/// [`joint_acceleration`] for the task dimension `M`.
+fn arm_joint_acceleration<const M: usize>(
+    jac: &impl Fn(usize, usize) -> f64,
+    n: usize,
+    rhs: &[f64],
+    qd: &[f64],
+    damping: f64,
+    out: &mut [f64],
+) -> Result<(), SingularJacobian>
+where
+    Const<M>: DimMin<Const<M>, Output = Const<M>>,
+{
+    if n == M {
+        let mut b = SVector::<f64, M>::from_column_slice(rhs);
+        lu_solve(SMatrix::<f64, M, M>::from_fn(|r, c| jac(r, c)), &mut b)?;
+        out.copy_from_slice(b.as_slice());
         return Ok(());
     }
     // Redundant: x = J^T y with (J J^T) y = rhs + d J qd, then x -= d qd. This equals
     // J^+ rhs - d (I - J^+ J) qd.
-    #[allow(clippy::needless_range_loop)] // a[r][c] and a[c][r] are both written
-    for r in 0..m {
+    let mut a = SMatrix::<f64, M, M>::zeros();
+    let mut b = SVector::<f64, M>::zeros();
+    for r in 0..M {
         for c in 0..=r {
             let s: f64 = (0..n).map(|i| jac(r, i) * jac(c, i)).sum();
-            a[r][c] = s;
-            a[c][r] = s;
+            a[(r, c)] = s;
+            a[(c, r)] = s;
         }
         let jqd: f64 = (0..n).map(|i| jac(r, i) * qd[i]).sum();
         b[r] = rhs[r] + damping * jqd;
     }
-    solve_task(&mut a, &mut b, m)?;
+    lu_solve(a, &mut b)?;
     for (i, o) in out.iter_mut().enumerate() {
-        *o = (0..m).map(|r| jac(r, i) * b[r]).sum::<f64>() - damping * qd[i];
+        *o = (0..M).map(|r| jac(r, i) * b[r]).sum::<f64>() - damping * qd[i];
     }
     Ok(())
 }
@@ -170,7 +169,6 @@ pub fn joint_acceleration(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::spec::Gains;
     use nalgebra::{DMatrix, DVector};
 
     fn jac(m: usize, n: usize) -> DMatrix<f64> {
@@ -183,7 +181,8 @@ mod tests {
         let rhs = [1.0, -2.0, 0.5, 0.0, 3.0, -1.0];
         let mut out = [0.0; 6];
         joint_acceleration(|r, c| j[(r, c)], 6, 6, &rhs, &[0.0; 6], 0.0, &mut out).unwrap();
-        let want = j.clone().lu().solve(&DVector::from_column_slice(&rhs)).unwrap();
+        // Oracle: the SVD (the implementation is an LU).
+        let want = j.clone().svd(true, true).solve(&DVector::from_column_slice(&rhs), 1e-14).unwrap();
         for i in 0..6 {
             assert!((out[i] - want[i]).abs() < 1e-12, "{i}: {} vs {}", out[i], want[i]);
         }
@@ -221,18 +220,32 @@ mod tests {
     }
 
     #[test]
+    fn pivot_ratio_below_the_bound_is_singular_and_nan_is_zero() {
+        // Pivots 1, 1e-12, 1: a ratio of 1e-12 < MIN_PIVOT_RATIO although no pivot is zero.
+        let j = DMatrix::from_diagonal(&DVector::from_column_slice(&[1.0, 1e-12, 1.0]));
+        let mut out = [0.0; 3];
+        let e = joint_acceleration(|r, c| j[(r, c)], 3, 3, &[1.0, 0.0, 0.0], &[0.0; 3], 0.0, &mut out).unwrap_err();
+        assert!((e.pivot_ratio - 1e-12).abs() < 1e-24, "{e:?}");
+        let mut j = jac(6, 6);
+        j[(2, 2)] = f64::NAN;
+        let mut out = [0.0; 6];
+        let e = joint_acceleration(|r, c| j[(r, c)], 6, 6, &[1.0; 6], &[0.0; 6], 0.0, &mut out).unwrap_err();
+        assert_eq!(e.pivot_ratio, 0.0);
+    }
+
+    #[test]
     fn feedback_is_pd_on_pose_error() {
         let desired = RigidMotion::at_rest(Pose::identity());
         let mut pose = Pose::identity();
         pose.pos.x = 0.01;
         pose.rot = crate::robot::math::so3_exp(&nalgebra::Vector3::new(0.0, 0.0, 0.02));
         let twist = Vector6::new(0.1, 0.0, 0.0, 0.0, 0.0, -0.3);
-        let fb = Feedback::Pd { position: Gains { kp: 100.0, kd: 20.0 }, orientation: Gains { kp: 50.0, kd: 10.0 } };
-        let (a, e) = commanded_acceleration(&desired, &pose, &twist, &fb);
+        let fb = PoseGains { kp_position: 100.0, kd_position: 20.0, kp_orientation: 50.0, kd_orientation: 10.0 };
+        let (a, e) = commanded_acceleration(&desired, &pose, &twist, Some(fb));
         assert!((e[0] + 0.01).abs() < 1e-15 && (e[5] + 0.02).abs() < 1e-12);
         assert!((a[0] - (-100.0 * 0.01 - 20.0 * 0.1)).abs() < 1e-12);
         assert!((a[5] - (-50.0 * 0.02 + 10.0 * 0.3)).abs() < 1e-10);
-        let (a0, _) = commanded_acceleration(&desired, &pose, &twist, &Feedback::None);
+        let (a0, _) = commanded_acceleration(&desired, &pose, &twist, None);
         assert_eq!(a0, Vector6::zeros());
     }
 }
