@@ -142,7 +142,7 @@ where
 {
     if n == M {
         let mut b = SVector::<f64, M>::from_column_slice(rhs);
-        lu_solve(SMatrix::<f64, M, M>::from_fn(|r, c| jac(r, c)), &mut b)?;
+        lu_solve(SMatrix::<f64, M, M>::from_fn(jac), &mut b)?;
         out.copy_from_slice(b.as_slice());
         return Ok(());
     }
