@@ -314,13 +314,13 @@ fn run_experiment(
     // SIGINT (Ctrl-C), SIGTERM (timeout, kill, Slurm, container stops) and SIGHUP stop the
     // run cleanly after the current step; a second one of the same kind while finishing
     // falls through to the default action (terminate).
-    let stop = Arc::new(AtomicUsize::new(0));
+    let caught_signal = Arc::new(AtomicUsize::new(0));
     let armed = Arc::new(AtomicBool::new(false));
     for sig in [SIGINT, SIGTERM, SIGHUP] {
         // In this order: the first signal finds `armed` false (no default action), then arms it.
         let _ = signal_hook::flag::register_conditional_default(sig, armed.clone())
             .and_then(|_| signal_hook::flag::register(sig, armed.clone()))
-            .and_then(|_| signal_hook::flag::register_usize(sig, stop.clone(), sig as usize));
+            .and_then(|_| signal_hook::flag::register_usize(sig, caught_signal.clone(), sig as usize));
     }
     let show = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
     let bar = show.then(|| {
@@ -335,7 +335,7 @@ fn run_experiment(
     });
     let progress: Option<Box<dyn FnMut(usize, usize) + Send>> =
         bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize) + Send>);
-    let done = run_in_folder(&plan, RunOptions { interrupt: Some(stop.clone()), progress })?;
+    let done = run_in_folder(&plan, RunOptions { interrupt: Some(caught_signal.clone()), progress })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -354,5 +354,5 @@ fn run_experiment(
     if let Some(e) = &done.summary_error {
         eprintln!("coload: error: {e}");
     }
-    Ok(ExitCode::from(done.exit_code(strict, stop.load(Ordering::Relaxed))))
+    Ok(ExitCode::from(done.exit_code(strict, caught_signal.load(Ordering::Relaxed))))
 }

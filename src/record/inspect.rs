@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use super::error::RecordError;
 use super::scan::{Item, StopReason, read_header, scan};
+use crate::report::table::{Column, Table};
 
 /// One channel of a recording.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -287,21 +288,15 @@ impl fmt::Display for Inspection {
         let meta =
             if self.metadata.is_empty() { "-".to_string() } else { self.metadata.join(", ") };
         writeln!(f, "metadata  {meta}")?;
-        writeln!(
-            f,
-            "{:<28} {:<32} {:<11} {:<9} {:>10}",
-            "topic", "schema", "schema enc", "msg enc", "messages"
-        )?;
-        writeln!(f, "{}", "-".repeat(94))?;
+        let table = Table::new([Column::left(28), Column::left(32), Column::left(11), Column::left(9), Column::right(10)]);
+        writeln!(f, "{}", table.line(&[&"topic", &"schema", &"schema enc", &"msg enc", &"messages"]))?;
+        write!(f, "{}", table.rule())?;
         for c in &self.channels {
-            writeln!(
-                f,
-                "{:<28} {:<32} {:<11} {:<9} {:>10}",
-                c.topic, c.schema_name, c.schema_encoding, c.message_encoding, c.message_count
-            )?;
+            let row = table.line(&[&c.topic, &c.schema_name, &c.schema_encoding, &c.message_encoding, &c.message_count]);
+            writeln!(f, "{row}")?;
         }
-        writeln!(f, "{}", "-".repeat(94))?;
-        writeln!(f, "{:<28} {:<32} {:<11} {:<9} {:>10}", "total", "", "", "", self.message_count)?;
+        write!(f, "{}", table.rule())?;
+        writeln!(f, "{}", table.line(&[&"total", &"", &"", &"", &self.message_count]))?;
         if let Some(v) = &self.verification {
             write!(f, "{v}")?;
         }

@@ -1,7 +1,9 @@
-//! Plain-text tables of a [`Distribution`]: one row per arm with its power, cap and utilisation.
+//! The plain-text table of a [`Distribution`]: one row per arm with its power, cap and
+//! utilisation (drawn with [`super::table::Table`]).
 
 use std::fmt::Write;
 
+use super::table::{Column, Table, or_dash};
 use crate::distributor::Distribution;
 
 /// A fixed-width text table of `d`, for a terminal.
@@ -20,47 +22,47 @@ pub fn distribution_table(d: &Distribution) -> String {
         d.solve_time_ns as f64 / 1e3
     );
     let m = d.wrenches.nrows();
-    let _ = writeln!(
-        s,
-        "{:<12} {:>12} {:>12} {:>8} {:>11} {:>11} {:>11} {:>9}",
-        "arm",
-        "power",
-        "cap",
-        "util",
-        if m == 6 { "|force| N" } else { "|wrench|" },
-        if m == 6 { "|moment|" } else { "" },
-        "|internal|",
-        "torque%"
-    );
-    let rule = "-".repeat(93);
-    let _ = writeln!(s, "{rule}");
+    let table = Table::new([
+        Column::left(12),
+        Column::right(12),
+        Column::right(12),
+        Column::right(8),
+        Column::right(11),
+        Column::right(11),
+        Column::right(11),
+        Column::right(9),
+    ]);
+    let (wrench_head, moment_head) = if m == 6 { ("|force| N", "|moment|") } else { ("|wrench|", "") };
+    table.row(&mut s, &[&"arm", &"power", &"cap", &"util", &wrench_head, &moment_head, &"|internal|", &"torque%"]);
+    s.push_str(&table.rule());
     if d.powers.is_empty() {
         let _ = writeln!(s, "(no distribution)");
     }
     for (k, p) in d.powers.iter().enumerate() {
         let cap = d.power_caps[k];
-        let util = cap.map(|c| if c > 0.0 { format!("{:.1}%", 100.0 * p / c) } else { "-".into() });
+        let util = or_dash(cap.filter(|c| *c > 0.0), |c| format!("{:.1}%", 100.0 * p / c));
         let col = d.wrenches.column(k);
         let (a, b) = if m == 6 {
             (col.rows(0, 3).norm(), Some(col.rows(3, 3).norm()))
         } else {
             (col.norm(), None)
         };
-        let _ = writeln!(
-            s,
-            "{:<12} {:>12.6} {:>12} {:>8} {:>11.4} {:>11} {:>11.4} {:>9}",
-            d.arms[k],
-            p,
-            cap.map_or("-".into(), |c| format!("{c:.6}")),
-            util.unwrap_or_else(|| "-".into()),
-            a,
-            b.map_or(String::new(), |b| format!("{b:.4}")),
-            d.internal_wrench_norm.get(k).copied().unwrap_or(0.0),
-            d.torque_utilisation[k].map_or("-".into(), |u| format!("{:.1}%", 100.0 * u)),
+        table.row(
+            &mut s,
+            &[
+                &d.arms[k],
+                &format!("{p:.6}"),
+                &or_dash(cap, |c| format!("{c:.6}")),
+                &util,
+                &format!("{a:.4}"),
+                &b.map_or(String::new(), |b| format!("{b:.4}")),
+                &format!("{:.4}", d.internal_wrench_norm.get(k).copied().unwrap_or(0.0)),
+                &or_dash(d.torque_utilisation[k], |u| format!("{:.1}%", 100.0 * u)),
+            ],
         );
     }
-    let _ = writeln!(s, "{rule}");
-    let _ = writeln!(s, "{:<12} {:>12.6}", "total", d.total_power);
+    s.push_str(&table.rule());
+    table.row(&mut s, &[&"total", &format!("{:.6}", d.total_power)]);
     if let Some(sc) = d.cap_scale_needed {
         let verdict = if sc <= 1.0 + 1e-9 { "caps feasible" } else { "caps INFEASIBLE" };
         let _ = writeln!(s, "cap scale needed s* = {sc:.6} ({verdict})");

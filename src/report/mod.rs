@@ -1,9 +1,9 @@
 //! Reports for people: plain-text tables (and, later, comparison plots), and the summary of a
-//! run with the accumulators that build it.
+//! run (what `summary.json` holds; the run's accumulators that fill it are `sim/run/tally.rs`).
 
-pub mod accumulate;
+pub mod distribution;
 pub mod summary;
 pub mod table;
 pub mod warnings;
 
-pub use table::distribution_table;
+pub use distribution::distribution_table;

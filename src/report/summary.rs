@@ -1,5 +1,6 @@
-//! The summary of one run (`DIR/summary.json`, and the same as a table). Pure: the loop
-//! (`sim/run.rs`) feeds the accumulators of [`super::accumulate`], which produce these parts.
+//! The summary of one run (`DIR/summary.json`, and the same as a table): its types, the
+//! definitions of its figures, and the table. Pure: the run loop's accumulators
+//! (`sim/run/tally.rs`) produce these parts.
 //!
 //! Definitions (all over the steps of the run unless said otherwise). A figure that was not
 //! measured (a run that stopped before its first step or tick, `control.model: mujoco`
@@ -36,8 +37,25 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-pub use super::accumulate::{Accumulators, ArmAccumulator, ArmStep, CAP_TOLERANCE, RmsMax, steps_to_time, worse};
+use super::table::{Column, Table, fixed, or_dash};
 pub use super::warnings::{Warning, WarningKind};
+
+/// Relative tolerance on a cap (and on a torque limit) before a step counts as over it.
+pub const CAP_TOLERANCE: f64 = 1e-6;
+
+/// `v` over `cap` by more than the relative tolerance [`CAP_TOLERANCE`] (and 1e-12 absolute).
+pub fn over(v: f64, cap: f64) -> bool {
+    v > cap * (1.0 + CAP_TOLERANCE) + 1e-12
+}
+
+/// Sim time (s) of `steps` steps of `dt`, rounded to 1 ns so that it prints as it reads
+/// (`14615 * 0.001` is 14.615, not 14.614999999999998). Every time in the summary is a step
+/// count through this.
+pub fn steps_to_time(steps: usize, dt: f64) -> f64 {
+    let t = steps as f64 * dt;
+    let r = (t * 1e9).round() / 1e9;
+    if r.is_finite() { r } else { t }
+}
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -201,19 +219,15 @@ pub struct RunSummary {
     pub files: Vec<String>,
 }
 
-fn opt(v: Option<f64>, prec: usize) -> String {
-    v.map_or_else(|| "-".to_owned(), |x| format!("{x:.prec$}"))
-}
-
 fn opt_us(v: Option<u64>) -> String {
-    v.map_or_else(|| "-".to_owned(), |x| format!("{:.2}", x as f64 / 1e3))
+    or_dash(v, |x| format!("{:.2}", x as f64 / 1e3))
 }
 
 /// The summary as a table for people.
 pub fn render_table(s: &RunSummary) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "run {}   scene {}   model {}   method {}", s.name, s.scene, s.model, s.solver.method);
-    let rt = s.realtime_factor.map_or_else(|| "-".to_owned(), |r| format!("x{r:.1}"));
+    let rt = or_dash(s.realtime_factor, |r| format!("x{r:.1}"));
     let _ = write!(o, "status {}   steps {}   sim {:.3} s   wall {:.3} s   realtime {rt}", s.status.as_str(), s.steps, s.sim_time_s, s.wall_time_s);
     if let Some(t) = s.stopped_at_s {
         let _ = write!(o, "   stopped at {t} s{}", if s.stopped_while_settling { " (while settling)" } else { "" });
@@ -274,30 +288,42 @@ pub fn render_table(s: &RunSummary) -> String {
             "caps          infeasible on {} steps ({} s)   largest s* {}{at}",
             c.infeasible_steps,
             c.infeasible_time_s,
-            opt(c.cap_scale_max, 4)
+            fixed(c.cap_scale_max, 4)
         );
     }
-    let _ = writeln!(
-        o,
-        "{:<8} {:>12} {:>12} {:>12} {:>10} {:>8} {:>10} {:>10} {:>9} {:>9}",
-        "arm", "power peak", "power mean", "energy", "cap", "peak/cap", "over cap s", "(infeas.)", "tau/limit", "over lim s"
+    let arms = Table::new([
+        Column::left(8),
+        Column::right(12),
+        Column::right(12),
+        Column::right(12),
+        Column::right(10),
+        Column::right(8),
+        Column::right(10),
+        Column::right(10),
+        Column::right(9),
+        Column::right(9),
+    ]);
+    arms.row(
+        &mut o,
+        &[&"arm", &"power peak", &"power mean", &"energy", &"cap", &"peak/cap", &"over cap s", &"(infeas.)", &"tau/limit", &"over lim s"],
     );
     for a in &s.arms {
-        let _ = writeln!(
-            o,
-            "{:<8} {:>12} {:>12} {:>12} {:>10} {:>8} {:>10} {:>10} {:>9} {:>9}",
-            a.name,
-            opt(a.power_peak, 4),
-            opt(a.power_mean, 4),
-            opt(a.energy, 4),
-            opt(a.power_cap, 2),
-            opt(a.peak_over_cap, 3),
-            opt(a.time_over_cap_s, 3),
-            opt(a.time_over_cap_infeasible_s, 3),
-            opt(a.torque_utilisation_peak, 3),
-            opt(a.time_over_torque_limit_s, 3)
+        arms.row(
+            &mut o,
+            &[
+                &a.name,
+                &fixed(a.power_peak, 4),
+                &fixed(a.power_mean, 4),
+                &fixed(a.energy, 4),
+                &fixed(a.power_cap, 2),
+                &fixed(a.peak_over_cap, 3),
+                &fixed(a.time_over_cap_s, 3),
+                &fixed(a.time_over_cap_infeasible_s, 3),
+                &fixed(a.torque_utilisation_peak, 3),
+                &fixed(a.time_over_torque_limit_s, 3),
+            ],
         );
     }
-    let _ = writeln!(o, "{:<8} {:>12} {:>12} {:>12}", "total", opt(s.total.power_peak, 4), "", opt(s.total.energy, 4));
+    arms.row(&mut o, &[&"total", &fixed(s.total.power_peak, 4), &"", &fixed(s.total.energy, 4)]);
     o
 }

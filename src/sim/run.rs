@@ -24,7 +24,8 @@
 //!
 //! Stages, one file each: `step` (one step, and the settle phase: the same step driven by
 //! the at-rest motion), `actuate` (torques to `ctrl`, the state check), `account` (whether the
-//! caps could be met, whatever the method), `finish` (the summary).
+//! caps could be met, whatever the method), `measure` (a recorded tick against MuJoCo), `tally`
+//! (the accumulators the steps feed, and the warnings they give), `finish` (the summary).
 
 mod account;
 mod actuate;
@@ -36,6 +37,7 @@ pub mod plan;
 mod record;
 pub mod schemas;
 mod step;
+mod tally;
 
 pub use folder::{FolderRun, FolderRunError, run_in_folder};
 pub use record::{McapObserver, time_ns};
@@ -54,9 +56,10 @@ use super::controller::Controller;
 use super::oracle::Oracle;
 pub use plan::{RunPlan, SetupError, plan};
 use crate::distributor::{Distribution, Distributor, Problem};
-use crate::report::summary::{Accumulators, ArmAccumulator, RunStatus, RunSummary};
+use crate::report::summary::{RunStatus, RunSummary};
 use crate::robot::{Pose, RigidMotion};
 use step::{Phase, Stepper};
+use tally::{Accumulators, ArmAccumulator};
 /// One arm at a recorded tick.
 #[derive(Debug, Clone, Default)]
 pub struct ArmTick {
@@ -151,7 +154,7 @@ pub fn signal_name(sig: usize) -> String {
 
 /// Why and where the run stopped early.
 #[derive(Debug)]
-pub(crate) struct Stop {
+pub(crate) struct EarlyStop {
     status: RunStatus,
     reason: String,
     /// The step (of the run) during which it stopped; 0 while settling.
@@ -214,37 +217,37 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         to_origin: (plan.reference.pos != nalgebra::Vector3::zeros()).then(|| plan.reference.inverse()),
     };
     let weld_tc = actuate::weld_time_constant(scene);
-    let mut halted: Option<Stop> = None;
+    let mut early_stop: Option<EarlyStop> = None;
     if let Some(obs) = observer.as_deref_mut()
         && let Err(e) = obs.start(plan, &s.data)
     {
-        halted = Some(finish::recording_stop(&*e, 0, "recording could not start".into()));
+        early_stop = Some(finish::recording_stop(&*e, 0, "recording could not start".into()));
     }
     // Settle: the welds take up the load before the run (see `step.rs`); then the clock
     // restarts at zero.
     let settle_steps = (spec.control.settle / plan.dt).round() as usize;
     for _ in 0..settle_steps {
-        if halted.is_some() {
+        if early_stop.is_some() {
             break;
         }
         if let Err(why) = s.step(Phase::Settle, None) {
-            halted = Some(why);
+            early_stop = Some(why);
         }
     }
     s.data.set_time(0.0);
     let progress_every = (plan.steps / 100).max(1);
     let wall = Instant::now();
     for step in 0..plan.steps {
-        if halted.is_some() {
+        if early_stop.is_some() {
             break;
         }
         let sig = opts.interrupt.as_ref().map_or(0, |f| f.load(Ordering::Relaxed));
         if sig != 0 {
-            halted = Some(Stop { status: RunStatus::Interrupted, reason: format!("interrupted by {}", signal_name(sig)), step, settling: false, recording: false });
+            early_stop = Some(EarlyStop { status: RunStatus::Interrupted, reason: format!("interrupted by {}", signal_name(sig)), step, settling: false, recording: false });
             break;
         }
         if let Err(why) = s.step(Phase::Run(step), observer.as_deref_mut()) {
-            halted = Some(why);
+            early_stop = Some(why);
             break;
         }
         if step % progress_every == 0
@@ -257,8 +260,8 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         p(s.steps_done, plan.steps);
     }
     let wall_s = wall.elapsed().as_secs_f64();
-    let recording_failed = halted.as_ref().is_some_and(|s| s.recording);
-    let mut summary = finish::summarise(&s, halted, wall_s, weld_tc);
+    let recording_failed = early_stop.as_ref().is_some_and(|e| e.recording);
+    let mut summary = finish::summarise(&s, early_stop, wall_s, weld_tc);
     if let Some(obs) = observer {
         match obs.finish(&summary) {
             Ok(files) => summary.files.extend(files),

@@ -9,7 +9,8 @@
 //! fallback) exceeds a cap, and the cost of a run whose caps never bind is unchanged.
 
 use crate::distributor::{Distribution, Distributor, Method, Problem, Status};
-use crate::report::accumulate::{Accumulators, over};
+use super::tally::Accumulators;
+use crate::report::summary::over;
 use crate::sim::run::plan::RunPlan;
 
 /// Whether step `step`'s caps were infeasible; records its `s*` when known.

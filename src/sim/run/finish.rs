@@ -3,10 +3,9 @@
 
 use std::error::Error;
 
-use super::Stop;
+use super::EarlyStop;
 use crate::experiment::spec::ModelChoice;
 use crate::report::summary::{RunStatus, RunSummary, Total, steps_to_time};
-use crate::report::warnings;
 use crate::sim::run::plan::RunPlan;
 
 use super::step::Stepper;
@@ -33,10 +32,10 @@ pub fn is_disk_full(e: &(dyn Error + 'static)) -> bool {
 }
 
 /// The stop of a recording error at step `step`: `disk_full` when the disk is full.
-pub(super) fn recording_stop(e: &(dyn Error + 'static), step: usize, context: String) -> Stop {
+pub(super) fn recording_stop(e: &(dyn Error + 'static), step: usize, context: String) -> EarlyStop {
     let status = if is_disk_full(e) { RunStatus::DiskFull } else { RunStatus::Failed };
     let tail = if status == RunStatus::DiskFull { "; the disk is full: the recording holds the chunks written before this and no index (free some space, then `coload recover` makes it whole)" } else { "" };
-    Stop { status, reason: format!("{context}: {e}{tail}"), step, settling: false, recording: true }
+    EarlyStop { status, reason: format!("{context}: {e}{tail}"), step, settling: false, recording: true }
 }
 
 /// The note on `model_agreement` when it is not measured.
@@ -45,16 +44,16 @@ fn model_note(plan: &RunPlan) -> Option<String> {
         .then(|| "control.model: mujoco: the controller's model is MuJoCo's own, so comparing it with MuJoCo measures nothing".to_owned())
 }
 
-/// The summary of the run held by `s`, which stopped as `stop` (`None`: completed) after
+/// The summary of the run held by `s`, which stopped as `early_stop` (`None`: completed) after
 /// `wall_s` seconds of wall time.
-pub(super) fn summarise(s: &Stepper<'_>, stop: Option<Stop>, wall_s: f64, weld_time_constant: Option<f64>) -> RunSummary {
+pub(super) fn summarise(s: &Stepper<'_>, early_stop: Option<EarlyStop>, wall_s: f64, weld_time_constant: Option<f64>) -> RunSummary {
     let plan = s.plan;
     let spec = &plan.experiment.spec;
     let dt = plan.dt;
     let tally = &s.tally;
     let sim_time = steps_to_time(s.steps_done, dt);
-    let (status, reason, stopped_at, settling) = match stop {
-        Some(st) => (st.status, Some(st.reason), Some(if st.settling { 0.0 } else { steps_to_time(st.step, dt) }), st.settling),
+    let (status, reason, stopped_at, settling) = match early_stop {
+        Some(e) => (e.status, Some(e.reason), Some(if e.settling { 0.0 } else { steps_to_time(e.step, dt) }), e.settling),
         None => (RunStatus::Completed, None, None, false),
     };
     let mujoco_model = spec.control.model == ModelChoice::Mujoco;
@@ -77,7 +76,7 @@ pub(super) fn summarise(s: &Stepper<'_>, stop: Option<Stop>, wall_s: f64, weld_t
             ModelChoice::Mujoco => "mujoco".into(),
         },
         seed: spec.seed,
-        warnings: warnings::collect(tally, dt, spec.control.settle, weld_time_constant),
+        warnings: tally.warnings(dt, spec.control.settle, weld_time_constant),
         tracking: tally.tracking(),
         wrench_agreement: tally.wrench_agreement(),
         model_agreement: if mujoco_model { None } else { tally.model_agreement() },

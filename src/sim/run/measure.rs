@@ -13,7 +13,7 @@ use crate::sim::run::plan::RunPlan;
 use crate::distributor::Distribution;
 use crate::norms::rel_err;
 use crate::norms::worse;
-use crate::report::summary::Accumulators;
+use super::tally::Accumulators;
 use crate::robot::Pose;
 
 /// The measurements of a recorded tick: fills `ticks`, updates `tally`, returns the stacked

@@ -1,17 +1,18 @@
 //! One step of the run, and of the settle phase before it (the same step driven by the
 //! at-rest motion, unrecorded and uncounted): `mj_step1`, the desired motion, the feedback,
 //! the controller, the distributor, the torques, `mj_step2`, the checks, the accounting and,
-//! at recorded ticks, the measurement and the observer. Every reason to stop is a [`Stop`]
+//! at recorded ticks, the measurement and the observer. Every reason to stop is an [`EarlyStop`]
 //! returned from here.
 
 use mujoco_rs::prelude::*;
 
 use super::account::cap_feasibility;
 use super::actuate::{gains_hint, mujoco_divergence, write_ctrl};
-use super::{ArmTick, Observer, Stop, Tick};
+use super::{ArmTick, EarlyStop, Observer, Tick};
 use crate::distributor::{Distributor, Status};
 use crate::experiment::spec::InfeasiblePolicy;
-use crate::report::summary::{Accumulators, ArmStep, RunStatus};
+use super::tally::{Accumulators, ArmStep};
+use crate::report::summary::RunStatus;
 use crate::robot::{Pose, RigidMotion};
 use crate::robot::control::commanded_acceleration;
 use crate::robot::math::pose_error;
@@ -58,7 +59,7 @@ pub(super) struct Stepper<'p> {
 
 impl Stepper<'_> {
     /// One step of `phase`.
-    pub(super) fn step(&mut self, phase: Phase, mut observer: Option<&mut (dyn Observer + '_)>) -> Result<(), Stop> {
+    pub(super) fn step(&mut self, phase: Phase, mut observer: Option<&mut (dyn Observer + '_)>) -> Result<(), EarlyStop> {
         let Stepper { plan, data, oracle, ctl, at_tick, between_ticks, cap_scale_solver, tally, ticks, clamped, qacc_cmd, scratch, qpos0, qvel0, warm0, steps_done, to_origin } = self;
         let plan: &RunPlan = plan;
         let spec = &plan.experiment.spec;
@@ -67,7 +68,7 @@ impl Stepper<'_> {
             Phase::Settle => (true, 0),
             Phase::Run(i) => (false, i),
         };
-        let halt = |status: RunStatus, reason: String| Stop { status, reason, step, settling, recording: false };
+        let stop_as = |status: RunStatus, reason: String| EarlyStop { status, reason, step, settling, recording: false };
         data.step1();
         let t = data.time();
         // Where, for a message (built only when the step stops).
@@ -91,7 +92,7 @@ impl Stepper<'_> {
         let div = spec.control.divergence;
         let hint = || gains_hint(&spec.control.feedback, plan.dt);
         if !(pos_err <= div.position_error_m && rot_err <= div.orientation_error_rad) {
-            return Err(halt(
+            return Err(stop_as(
                 RunStatus::Diverged,
                 format!(
                     "tracking error {pos_err:.3e} m / {rot_err:.3e} rad {} past the divergence thresholds ({} m, {} rad){}",
@@ -106,7 +107,7 @@ impl Stepper<'_> {
         // has thrown the arms about is a divergence, with its cause.
         let unstable = |what: String| {
             let h = hint();
-            if h.is_empty() { halt(RunStatus::Failed, what) } else { halt(RunStatus::Diverged, format!("{what}{h}")) }
+            if h.is_empty() { stop_as(RunStatus::Failed, what) } else { stop_as(RunStatus::Diverged, format!("{what}{h}")) }
         };
         if record {
             qpos0.copy_from_slice(data.qpos());
@@ -118,7 +119,7 @@ impl Stepper<'_> {
         let problem = ctl.problem();
         let method = spec.distributor.method;
         let solved = if record { at_tick.solve(problem, method) } else { between_ticks.solve(problem, method) };
-        let d = solved.map_err(|e| halt(RunStatus::Failed, format!("distributor {}: {e}", at())))?;
+        let d = solved.map_err(|e| stop_as(RunStatus::Failed, format!("distributor {}: {e}", at())))?;
         if d.status == Status::Singular {
             let arm = d.singular_arm.map_or_else(String::new, |(k, c)| format!(": arm `{}` condition {}", plan.arms[k].name, fmt_condition(c)));
             return Err(unstable(format!("distributor singular {}{arm}", at())));
@@ -133,10 +134,10 @@ impl Stepper<'_> {
             }
             if d.status == Status::Infeasible && spec.distributor.on_infeasible == InfeasiblePolicy::Stop {
                 let s = d.cap_scale_needed.map_or_else(String::new, |s| format!(" (cap scale needed {s:.4})"));
-                return Err(halt(RunStatus::Failed, format!("caps infeasible {}{s}; on_infeasible: stop", at())));
+                return Err(stop_as(RunStatus::Failed, format!("caps infeasible {}{s}; on_infeasible: stop", at())));
             }
         }
-        let any_clamped = write_ctrl(plan, data, &d.torques, clamped).map_err(|why| halt(RunStatus::Diverged, format!("{}, {why}", at())))?;
+        let any_clamped = write_ctrl(plan, data, &d.torques, clamped).map_err(|why| stop_as(RunStatus::Diverged, format!("{}, {why}", at())))?;
         if !settling {
             let infeasible = cap_feasibility(plan, problem, d, cap_scale_solver, step, tally);
             tally.clamped_steps += usize::from(any_clamped);
@@ -150,11 +151,11 @@ impl Stepper<'_> {
             *steps_done = step + 1;
         }
         if let Some(why) = mujoco_divergence(data) {
-            return Err(halt(RunStatus::Diverged, format!("{why} {}{}", at(), hint())));
+            return Err(stop_as(RunStatus::Diverged, format!("{why} {}{}", at(), hint())));
         }
         if record {
             let (wrench_err, obj_err) = measure(plan, data, oracle, ctl, d, qpos0, qvel0, &accel, &pose, qacc_cmd, ticks, tally)
-                .map_err(|e| halt(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
+                .map_err(|e| stop_as(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
             if let Some(obs) = observer.as_deref_mut() {
                 let tick = Tick {
                     step,

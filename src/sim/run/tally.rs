@@ -1,35 +1,22 @@
-//! The accumulators the control loop (`sim/run.rs`) feeds step by step, and the summary parts
-//! they produce. Pure: the loop supplies the numbers.
+//! The accumulators the run loop (`step.rs`, `account.rs`, `measure.rs`) feeds step by step,
+//! and the summary parts they produce at the end (`finish.rs`; the types are those of
+//! `report::summary`, what `summary.json` holds). Pure: the loop supplies the numbers.
 //!
-//! Times are counted in **steps** and multiplied by the timestep once, at the end (a sum of
-//! `dt` over 8000 steps of 1 ms reads 8.000000000001 s; `8000 * 0.001` reads 8).
+//! Times are counted in **steps** and multiplied by the timestep once, at the end
+//! ([`steps_to_time`]: a sum of `dt` over 8000 steps of 1 ms reads 8.000000000001 s;
+//! `8000 * 0.001` reads 8).
 //!
 //! Cap and torque-limit accounting does not depend on the method: an arm is over its cap on a
 //! step when the power of the torques the method commanded, `tau^T W tau`, exceeds the cap by
-//! more than [`CAP_TOLERANCE`] (relative), whatever the method and whatever the reason (an
-//! `unconstrained` method that ignores caps, a balanced fallback on infeasible caps). Those
-//! steps are split into steps whose caps some distribution could have met (`s* <= 1`) and
-//! steps on which no distribution could (infeasible, `s* > 1`).
+//! more than [`crate::report::summary::CAP_TOLERANCE`] (relative), whatever the method and
+//! whatever the reason (an `unconstrained` method that ignores caps, a balanced fallback on
+//! infeasible caps). Those steps are split into steps whose caps some distribution could have
+//! met (`s* <= 1`) and steps on which no distribution could (infeasible, `s* > 1`).
 
-pub use crate::norms::{RmsMax, worse};
+mod warnings;
 
-use super::summary::{ArmSummary, CapsSummary, ModelAgreement, SolverSummary, Tracking, WrenchAgreement};
-
-/// Relative tolerance on a cap (and on a torque limit) before a step counts as over it.
-pub const CAP_TOLERANCE: f64 = 1e-6;
-
-/// `v` over `cap` by more than the relative tolerance [`CAP_TOLERANCE`] (and 1e-12 absolute).
-pub fn over(v: f64, cap: f64) -> bool {
-    v > cap * (1.0 + CAP_TOLERANCE) + 1e-12
-}
-
-/// Sim time (s) of `steps` steps of `dt`, rounded to 1 ns so that it prints as it reads
-/// (`14615 * 0.001` is 14.615, not 14.614999999999998).
-pub fn steps_to_time(steps: usize, dt: f64) -> f64 {
-    let t = steps as f64 * dt;
-    let r = (t * 1e9).round() / 1e9;
-    if r.is_finite() { r } else { t }
-}
+use crate::norms::{RmsMax, worse};
+use crate::report::summary::{ArmSummary, CapsSummary, ModelAgreement, SolverSummary, Tracking, WrenchAgreement, over, steps_to_time};
 
 /// What one arm did in one step, as the loop hands it to [`ArmAccumulator::push`].
 #[derive(Debug, Clone, Copy)]
@@ -298,11 +285,11 @@ mod tests {
 
     #[test]
     fn nothing_measured_is_none() {
-        let acc = Accumulators { arms: vec![ArmAccumulator::new("a0", Some(1.0), true)], ..Accumulators::default() };
-        assert!(acc.tracking().is_none() && acc.wrench_agreement().is_none() && acc.model_agreement().is_none());
-        let s = acc.arm_summaries(0.001).remove(0);
+        let tally = Accumulators { arms: vec![ArmAccumulator::new("a0", Some(1.0), true)], ..Accumulators::default() };
+        assert!(tally.tracking().is_none() && tally.wrench_agreement().is_none() && tally.model_agreement().is_none());
+        let s = tally.arm_summaries(0.001).remove(0);
         assert_eq!((s.power_peak, s.power_mean, s.energy, s.torque_utilisation_peak), (None, None, None, None));
         assert_eq!(s.time_over_cap_s, Some(0.0));
-        assert_eq!(acc.total_energy(0.001), None);
+        assert_eq!(tally.total_energy(0.001), None);
     }
 }

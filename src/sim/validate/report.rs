@@ -197,6 +197,7 @@ fn fmt_err(e: f64) -> String {
 /// A plain-text table of `report`: one row per quantity (error, where, ok/FAIL), the weld
 /// residual, one row per arm, and the verdict against [`THRESHOLD`].
 pub fn render_table(report: &ValidationReport) -> String {
+    use crate::report::table::{Column, Table};
     use std::fmt::Write as _;
     let mut s = String::new();
     let _ = writeln!(s, "model: {} (m = {}, {} arms)", report.model, report.task_dim, report.arms.len());
@@ -209,7 +210,8 @@ pub fn render_table(report: &ValidationReport) -> String {
         let _ = writeln!(s, "  skipped {r}");
     }
     let _ = writeln!(s);
-    let _ = writeln!(s, "{:<15} {:>13}  {:<19} status", "quantity", "max rel error", "worst (sample, arm)");
+    let quantities = Table::new([Column::left(15), Column::right(13), Column::left(19).after("  "), Column::left(0)]);
+    quantities.row(&mut s, &[&"quantity", &"max rel error", &"worst (sample, arm)", &"status"]);
     let worst = [&report.worst.jacobian, &report.worst.jdot_qdot, &report.worst.bias, &report.worst.object_wrench, &report.worst.mass_matrix];
     let status = |e: f64| if e.is_nan() || e > THRESHOLD { "FAIL" } else { "ok" };
     for ((name, e), w) in report.max_rel_error.entries().into_iter().zip(worst) {
@@ -218,36 +220,39 @@ pub fn render_table(report: &ValidationReport) -> String {
             (Some(i), None) => format!("{i}, object"),
             _ => "-".into(),
         };
-        let _ = writeln!(s, "{name:<15} {:>13}  {at:<19} {}", fmt_err(e), status(e));
+        quantities.row(&mut s, &[&name, &fmt_err(e), &at, &status(e)]);
     }
     let wr = &report.weld_residual;
-    let _ = writeln!(
-        s,
-        "{:<15} {:>13}  {:<19} {}",
-        "weld_residual",
-        format!("{:.3e} m", wr.position),
-        format!("rot {:.3e}", wr.orientation),
-        status(wr.position.max(wr.orientation))
+    quantities.row(
+        &mut s,
+        &[&"weld_residual", &format!("{:.3e} m", wr.position), &format!("rot {:.3e}", wr.orientation), &status(wr.position.max(wr.orientation))],
     );
     let _ = writeln!(s);
-    let _ = writeln!(
-        s,
-        "{:<6} {:>6} {:>10} {:>10} {:>10} {:>11} {:>12} {:>10}",
-        "arm", "joints", "jacobian", "jdot_qdot", "bias", "mass_matrix", "weld pos (m)", "weld rot"
-    );
+    let arms = Table::new([
+        Column::left(6),
+        Column::right(6),
+        Column::right(10),
+        Column::right(10),
+        Column::right(10),
+        Column::right(11),
+        Column::right(12),
+        Column::right(10),
+    ]);
+    arms.row(&mut s, &[&"arm", &"joints", &"jacobian", &"jdot_qdot", &"bias", &"mass_matrix", &"weld pos (m)", &"weld rot"]);
     for a in &report.arms {
         let e = &a.max_rel_error;
-        let _ = writeln!(
-            s,
-            "{:<6} {:>6} {:>10} {:>10} {:>10} {:>11} {:>12} {:>10}",
-            a.name,
-            a.joints,
-            fmt_err(e.jacobian),
-            fmt_err(e.jdot_qdot),
-            fmt_err(e.bias),
-            fmt_err(e.mass_matrix),
-            fmt_err(a.weld_residual.position),
-            fmt_err(a.weld_residual.orientation)
+        arms.row(
+            &mut s,
+            &[
+                &a.name,
+                &a.joints,
+                &fmt_err(e.jacobian),
+                &fmt_err(e.jdot_qdot),
+                &fmt_err(e.bias),
+                &fmt_err(e.mass_matrix),
+                &fmt_err(a.weld_residual.position),
+                &fmt_err(a.weld_residual.orientation),
+            ],
         );
     }
     let _ = writeln!(s);

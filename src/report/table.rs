@@ -1,0 +1,130 @@
+//! The one way coload draws a plain-text table for a terminal: columns of fixed width (in
+//! characters), each left- or right-aligned, separated by a gap (one space unless a column
+//! says otherwise). A value wider than its column pushes the rest of the row right; it is
+//! never cut. A value that was not measured is `-` ([`fixed`], [`or_dash`]).
+//!
+//! Used by every table coload prints: the distribution ([`super::distribution_table`]), the
+//! run summary ([`super::summary::render_table`]), `coload validate` and `coload inspect`.
+
+use std::fmt::{Display, Write as _};
+
+/// How a cell sits in its column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Align {
+    Left,
+    Right,
+}
+
+/// One column: width (characters), alignment, and the text before it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Column {
+    width: usize,
+    align: Align,
+    gap: &'static str,
+}
+
+impl Column {
+    /// Left-aligned, `width` characters (0: as wide as its cell), after one space.
+    pub const fn left(width: usize) -> Column {
+        Column { width, align: Align::Left, gap: " " }
+    }
+
+    /// Right-aligned, `width` characters, after one space.
+    pub const fn right(width: usize) -> Column {
+        Column { width, align: Align::Right, gap: " " }
+    }
+
+    /// The same column after `gap` instead of one space (the first column has no gap).
+    pub const fn after(self, gap: &'static str) -> Column {
+        Column { gap, ..self }
+    }
+}
+
+/// A table's columns; rows are written as they come, so a table can sit among other lines.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Table {
+    columns: Vec<Column>,
+}
+
+impl Table {
+    /// A table of `columns`.
+    pub fn new(columns: impl Into<Vec<Column>>) -> Table {
+        Table { columns: columns.into() }
+    }
+
+    /// One row without its newline: `cells` fill the first columns in order (a row with fewer
+    /// cells than columns ends early, e.g. a total under the first few columns).
+    ///
+    /// # Panics
+    /// With more cells than columns.
+    pub fn line(&self, cells: &[&dyn Display]) -> String {
+        assert!(cells.len() <= self.columns.len(), "table row of {} cells for {} columns", cells.len(), self.columns.len());
+        let mut out = String::new();
+        for (i, (col, cell)) in self.columns.iter().zip(cells).enumerate() {
+            if i > 0 {
+                out.push_str(col.gap);
+            }
+            let text = cell.to_string();
+            let w = col.width;
+            let _ = match col.align {
+                Align::Left => write!(out, "{text:<w$}"),
+                Align::Right => write!(out, "{text:>w$}"),
+            };
+        }
+        out
+    }
+
+    /// [`Table::line`] and a newline, appended to `out`.
+    pub fn row(&self, out: &mut String, cells: &[&dyn Display]) {
+        out.push_str(&self.line(cells));
+        out.push('\n');
+    }
+
+    /// The table's full width: every column and gap.
+    pub fn width(&self) -> usize {
+        self.columns.iter().enumerate().map(|(i, c)| c.width + if i > 0 { c.gap.len() } else { 0 }).sum()
+    }
+
+    /// A rule of `-` across the table's full width, and a newline.
+    pub fn rule(&self) -> String {
+        let mut r = "-".repeat(self.width());
+        r.push('\n');
+        r
+    }
+}
+
+/// `v` with `prec` decimals, `-` when not measured.
+pub fn fixed(v: Option<f64>, prec: usize) -> String {
+    or_dash(v, |x| format!("{x:.prec$}"))
+}
+
+/// `v` through `show`, `-` when not measured.
+pub fn or_dash<T>(v: Option<T>, show: impl FnOnce(T) -> String) -> String {
+    v.map_or_else(|| "-".to_owned(), show)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_pad_align_and_never_cut() {
+        let t = Table::new([Column::left(5), Column::right(6), Column::left(4).after("  "), Column::left(0)]);
+        assert_eq!(t.line(&[&"arm", &1.5, &"ok", &"end"]), "arm      1.5  ok   end");
+        // Wider than its column: the rest moves right.
+        assert_eq!(t.line(&[&"a_long_name", &"x"]), "a_long_name      x");
+        assert_eq!(t.line(&[&"total"]), "total");
+        assert_eq!(t.width(), 5 + 1 + 6 + 2 + 4 + 1);
+        assert_eq!(t.rule(), format!("{}\n", "-".repeat(19)));
+        let mut out = String::new();
+        t.row(&mut out, &[&"", &fixed(None, 3), &fixed(Some(2.0), 2)]);
+        assert_eq!(out, "           -  2.00\n");
+        assert_eq!(or_dash(Some(3u64), |n| format!("{n} ns")), "3 ns");
+    }
+
+    #[test]
+    #[should_panic(expected = "table row of 2 cells for 1 columns")]
+    fn more_cells_than_columns_is_a_bug() {
+        Table::new([Column::left(3)]).line(&[&"a", &"b"]);
+    }
+}

@@ -1,0 +1,105 @@
+//! The `warnings` of a run's summary (`report::warnings`: what a reader of a `completed` run
+//! must know), built from the accumulators at the end of the run.
+
+use super::{Accumulators, ArmAccumulator};
+use crate::report::summary::steps_to_time;
+use crate::report::warnings::{Warning, WarningKind, short_settle_limit};
+
+impl Accumulators {
+    /// The `warnings` of the run accumulated here, with steps of `dt`; `settle` the settle time
+    /// (s) and `weld_time_constant` the largest weld time constant of the scene (s), when known.
+    pub fn warnings(&self, dt: f64, settle: f64, weld_time_constant: Option<f64>) -> Vec<Warning> {
+        let mut w = Vec::new();
+        let t = |n: usize| steps_to_time(n, dt);
+        if self.infeasible_steps > 0 {
+            let s = self
+                .cap_scale_max
+                .map_or_else(String::new, |(s, k)| format!("; largest s* {s:.4} at t = {} s (the caps would have to grow by that factor)", t(k)));
+            w.push(Warning {
+                kind: WarningKind::CapsInfeasible,
+                steps: self.infeasible_steps,
+                message: format!("caps infeasible on {} steps ({} s): no distribution could meet them{s}", self.infeasible_steps, t(self.infeasible_steps)),
+            });
+        }
+        // Per-arm step counts as one warning: "a0 0.454 s, a1 0.2 s", with the largest count.
+        let per_arm = |steps_of: fn(&ArmAccumulator) -> usize| -> Option<(usize, String)> {
+            let over: Vec<String> = self.arms.iter().filter(|a| steps_of(a) > 0).map(|a| format!("{} {} s", a.name(), t(steps_of(a)))).collect();
+            (!over.is_empty()).then(|| (self.arms.iter().map(steps_of).max().unwrap_or(0), over.join(", ")))
+        };
+        if let Some((steps, arms)) = per_arm(ArmAccumulator::over_cap_steps) {
+            w.push(Warning { kind: WarningKind::OverCap, steps, message: format!("power over its cap: {arms}") });
+        }
+        if let Some((steps, arms)) = per_arm(ArmAccumulator::over_limit_steps) {
+            w.push(Warning {
+                kind: WarningKind::OverTorqueLimit,
+                steps,
+                message: format!("torque over a joint limit: {arms} (only `socp` enforces torque limits)"),
+            });
+        }
+        if self.clamped_steps > 0 {
+            let arms: Vec<String> = self.arms.iter().filter(|a| a.clamped_steps() > 0).map(|a| format!("{} {}", a.name(), a.clamped_steps())).collect();
+            w.push(Warning {
+                kind: WarningKind::ActuatorClamped,
+                steps: self.clamped_steps,
+                message: format!(
+                    "actuator ranges clamped the commanded torque on {} steps (steps per arm: {}); the distribution was not applied as planned",
+                    self.clamped_steps,
+                    arms.join(", ")
+                ),
+            });
+        }
+        if self.iteration_limit_steps > 0 {
+            w.push(Warning {
+                kind: WarningKind::IterationLimit,
+                steps: self.iteration_limit_steps,
+                message: format!(
+                    "the solver stopped at its iteration limit on {} steps (its last iterate was applied); raise distributor.settings.max_iterations",
+                    self.iteration_limit_steps
+                ),
+            });
+        }
+        if let Some(tc) = weld_time_constant
+            && settle < short_settle_limit(tc)
+        {
+            w.push(Warning {
+                kind: WarningKind::ShortSettle,
+                steps: 0,
+                message: format!(
+                    "control.settle = {settle} s is shorter than 10 weld time constants ({} s): expect a transient in the transmitted wrenches at the start",
+                    short_settle_limit(tc)
+                ),
+            });
+        }
+        w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::run::tally::ArmStep;
+
+    #[test]
+    fn a_clean_run_has_none_and_each_kind_is_reported() {
+        let mut tally = Accumulators { arms: vec![ArmAccumulator::new("a0", Some(1.0), true)], ..Accumulators::default() };
+        tally.arms[0].push(0, ArmStep { power: 0.5, torque_utilisation: Some(0.5), clamped: false }, false);
+        assert!(tally.warnings(0.001, 0.05, Some(0.002)).is_empty());
+        tally.arms[0].push(1, ArmStep { power: 2.0, torque_utilisation: Some(1.5), clamped: true }, true);
+        tally.infeasible_steps = 1;
+        tally.clamped_steps = 1;
+        tally.iteration_limit_steps = 3;
+        tally.push_cap_scale(2.0, 1);
+        let kinds: Vec<WarningKind> = tally.warnings(0.001, 0.0, Some(0.002)).iter().map(|w| w.kind).collect();
+        assert_eq!(
+            kinds,
+            [
+                WarningKind::CapsInfeasible,
+                WarningKind::OverCap,
+                WarningKind::OverTorqueLimit,
+                WarningKind::ActuatorClamped,
+                WarningKind::IterationLimit,
+                WarningKind::ShortSettle
+            ]
+        );
+    }
+}
