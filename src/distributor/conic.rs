@@ -22,9 +22,9 @@
 //! largest `|f_k|` of the unconstrained optimum (36) (else `|alpha|`, else 1), powers by `pi =
 //! P_min = alpha^T M^-1 alpha` (29) (else `phi^2 max |A_k|`, else 1), each cone row by its own
 //! bound (a torque row by its limit, a cap cone by `sqrt(cap_k)`; scaling a cone by a
-//! positive number leaves it the same cone). One scale for both (`sigma = sqrt(P_min)`, as
-//! before) made the variables `f / sigma` of order `|f| / sqrt(P_min)`, 1e7 with weights of
-//! 1e-15, and a team with Jacobians of 1e14 returned wrenches missing `w_obj` by 100 %
+//! positive number leaves it the same cone). One scale for both (`sigma = sqrt(P_min)`) would
+//! make the variables `f / sigma` of order `|f| / sqrt(P_min)`, 1e7 with weights of 1e-15,
+//! and a team with Jacobians of 1e14 would get wrenches missing `w_obj` entirely
 //! (`tests/distributor/conic/scaling.rs`). Clarabel's gap (absolute and relative) and
 //! feasibility tolerances are `max(Settings::tolerance, 1e-9)`: at 1e-10 about a third of
 //! typical capped problems end `AlmostSolved`, at 1e-9 few do. Its iteration limit is

@@ -138,8 +138,8 @@ impl Arm {
             // Bounded as every other magnitude: a cap of 1e300 would swamp the others' in the
             // solvers' sums (THEORY.md case 2 adds P_k,max across arms). Omit a cap that
             // should not bind.
-            // A positive cap is at least 1 / MAX_MAGNITUDE (1e-300 made `dual` and
-            // `balanced` report s* 6 % off); exactly 0 is allowed (the arm carries nothing).
+            // A positive cap is at least 1 / MAX_MAGNITUDE (below, `dual` and `balanced`
+            // lose s* to round-off); exactly 0 is allowed (the arm carries nothing).
             check_range(Some(arm), "power_cap", &[cap], cap != 0.0)?;
         }
         for (field, v) in [("torque_limit", &self.torque_limit), ("weight", &self.weight)] {

@@ -8,7 +8,7 @@
 //!
 //! Followed: `packages/mcap-support/src/parseJsonSchema.ts` of lichtblick-suite/lichtblick
 //! (commit 66adecb99ca4363b1028c750919c9046609f5c85, 2026-08-07; a fork of
-//! foxglove/studio's file of the same path, whose public repository no longer holds the
+//! foxglove/studio's file of the same path, whose public repository does not hold the
 //! source), and its `parseJsonSchema.test.ts` for the cases. What it accepts:
 //!
 //! - the root (and every nested object) has `"type": "object"` (exactly that string: a list

@@ -107,8 +107,8 @@ fn sizes_past_the_limits_are_refused_before_allocating() {
     assert!((d.cap_scale_needed.unwrap() - share).abs() <= 1e-12 * share, "{:?}", d.cap_scale_needed);
 }
 
-/// A Jacobian so small that `A_k = J J^T` underflows while its inverse overflows used to give
-/// "condition number about NaN": the note and `singular_arm` never hold NaN.
+/// A Jacobian so small that `A_k = J J^T` underflows while its inverse overflows has a NaN
+/// condition estimate: the note and `singular_arm` never hold NaN.
 #[test]
 fn an_underflowing_jacobian_is_singular_without_nan() {
     let p = common::random_problem(43, 3, 3, 3);

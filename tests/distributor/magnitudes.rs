@@ -23,8 +23,8 @@ fn tiny_cap_team(cap0: f64) -> Result<Problem, InputError> {
 /// A positive cap at 1 / MAX_MAGNITUDE: every method's s* agrees with the cap-0 limit
 /// (a0 carries nothing; `socp`'s `cap_scale_socp` oracle via `socp`, the dense balanced solve,
 /// the certified Newton of `cap_scale.rs` via `paper`) to 1e-8. Below it the cap is refused,
-/// naming the arm and the field (at 1e-300, `dual` and `balanced` reported s* 6 % off, the
-/// balanced solve at its iteration limit); 0 stays allowed.
+/// naming the arm and the field (at 1e-300 `dual` and `balanced` would report s* off by
+/// several percent, the balanced solve at its iteration limit); 0 stays allowed.
 #[test]
 fn a_positive_cap_below_the_inverse_bound_is_refused() {
     let s = Settings::default();
@@ -76,8 +76,9 @@ fn a_torque_limit_past_max_magnitude_is_refused_naming_arm_and_joint() {
 
 /// One arm's Jacobian 2.5e13 times the others' (each J W J^T positive definite, the reduction
 /// accepts every arm): `paper`'s `B^T Q B` is not positive definite in floating point. The
-/// answer is `singular` for the team, with no arm named (it used to blame arm a0 with an
-/// infinite condition number; a0 is an ordinary arm) and no NaN; `dual` solves it.
+/// answer is `singular` for the team, with no arm named (a0, with an infinite condition
+/// number, would be the wrong arm to blame: it is an ordinary arm) and no NaN; `dual` solves
+/// it.
 #[test]
 fn a_team_singular_in_the_solver_names_no_arm() {
     let base = common::random_problem(41, 3, 6, 6);

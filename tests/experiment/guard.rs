@@ -1,7 +1,7 @@
 //! The YAML pre-check (`coload::yaml_guard`) shared by experiment and problem files: depth,
 //! one document, tags, anchors and aliases, duplicate keys and tabs, each refused with its
-//! line and column before serde sees the text. Every case here was accepted (or reported at
-//! `0:0`, or took seconds) before the pre-check.
+//! line and column before serde sees the text. Without the pre-check serde_yaml accepts every
+//! case here, reports it at `0:0`, or takes seconds over it.
 
 use std::path::Path;
 

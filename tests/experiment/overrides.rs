@@ -1,7 +1,7 @@
 //! Overrides (`coload run --duration`, `--method`; later `--set KEY=VALUE`): applied to the
 //! file's YAML tree before the typed parse, so every error in an overridden value, found while
-//! parsing, in the checks or against the scene, names the override and not a line of the file.
-//! Before, `--method paper` on too many arms was blamed on the file's `method:` line.
+//! parsing, in the checks or against the scene, names the override and not a line of the file
+//! (`--method paper` on too many arms names `--method`, not the file's `method:` line).
 
 use std::path::Path;
 

@@ -1,8 +1,8 @@
 //! Shape errors (a wrong type, a list of the wrong length, an unknown or missing key) keep
 //! their place: the line and column of the offending value (of the key, for an unknown key),
-//! the dotted field path, and what the field wants in the user's words with its unit. Before
-//! the fix every such error inside `trajectory` came out at line 1, column 1 with no path
-//! (serde buffered the tagged enum), and a number was "expected f64".
+//! the dotted field path, and what the field wants in the user's words with its unit. Inside
+//! `trajectory` serde buffers the tagged enum, which on its own gives line 1, column 1, no
+//! path, and "expected f64" for a number: these cases check every error there keeps its place.
 
 use std::path::Path;
 

@@ -105,9 +105,9 @@ impl Recorder {
     pub fn create(path: impl AsRef<Path>, options: RecordOptions) -> Result<Self, RecordError> {
         let path = path.as_ref().to_path_buf();
         // An earlier file at the path is unlinked, not truncated: ext4 (`auto_da_alloc`) flushes
-        // a truncated-and-rewritten file when it is closed, which made re-running an experiment
-        // into the same folder ~10 % slower (benches/run.rs). Devices and other non-regular
-        // files are opened as they are.
+        // a truncated-and-rewritten file when it is closed, which would slow down re-running an
+        // experiment into the same folder (benches/run.rs). Devices and other non-regular files
+        // are opened as they are.
         if std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
             std::fs::remove_file(&path).map_err(|e| RecordError::io(&path, e))?;
         }

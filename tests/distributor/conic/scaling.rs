@@ -2,9 +2,9 @@
 //! a team scaled as a whole is the same problem in other units, so the scaled answer must be
 //! the unit-scale answer mapped back (the oracle), meet the KKT conditions from the raw data
 //! (`helpers::kkt`), give `sum F_k = w_obj` to 1e-9 relative, and agree with `dual` on the
-//! caps-only team. Before `socp` scaled forces and powers separately (`conic/assembly.rs`,
-//! `Scales`), the Jacobian case missed the object wrench by 100 % and the weight case stopped
-//! at the iteration limit.
+//! caps-only team. Forces and powers are scaled separately (`conic/assembly.rs`, `Scales`):
+//! with one scale for both the Jacobian case misses the object wrench entirely and the weight
+//! case stops at the iteration limit.
 
 use coload::distributor::{Arm, Distribution, Method, Problem, Status};
 use nalgebra::{DMatrix, DVector};

@@ -16,7 +16,7 @@ use super::{assert_infeasible, paper, solve};
 
 /// Three identical arms `J = I`, caps 1 each, `|w| = 9.81 > 3 sqrt(1)`: no distribution
 /// meets the caps (`|sum f| <= sum |f| <= 3`). `s* = (9.81 / 3)^2` decides it before the
-/// search (issue 9: the search alone accepted roots at its floating-point floor).
+/// search (the search alone can accept roots at its floating-point floor).
 #[test]
 fn infeasible_identical_arms() {
     let arms: Vec<Arm> = (0..3)
