@@ -1,5 +1,6 @@
 //! Experiments: what one run does (scene, object, arms, trajectory, method, control, recording),
-//! read from YAML, and the pure parts of the control loop (trajectories, object feedback).
+//! read from YAML, and the object reference trajectories. The control law the YAML configures
+//! is `robot::control`.
 //! Nothing here calls MuJoCo; `sim/run.rs` executes an experiment.
 //!
 //! - [`spec`]: the YAML schema (every key documented in `experiments/README.md`).
@@ -11,9 +12,7 @@
 //!   circle, Lissajous), analytic pose, twist, acceleration.
 //! - [`draws`]: the seeded, portable random numbers of `seed`.
 //! - [`perturb`]: `object.perturb`, a payload belief drawn from `seed`.
-//! - [`control`]: object-level SE(3) feedback and each arm's joint acceleration.
 
-pub mod control;
 pub mod draws;
 pub mod load;
 pub mod locate;
