@@ -64,7 +64,7 @@ fn benches(c: &mut Criterion) {
                 self.0 = t.ctrl.to_vec();
                 Ok(())
             }
-            fn visual(&mut self, _: f64, _: &MjData<Box<MjModel>>) -> Result<(), coload::sim::run::ObserverError> {
+            fn visual(&mut self, _: f64, _: &MjData<Box<MjModel>>, _: coload::sim::run::Due) -> Result<(), coload::sim::run::ObserverError> {
                 Ok(())
             }
             fn finish(&mut self, _: &coload::report::summary::RunSummary) -> Result<Vec<String>, coload::sim::run::ObserverError> {

@@ -60,10 +60,12 @@
 //! | `ellipsoid/form.rs` | the [`Ellipsoid`] type (semi-axes, axes, volume) and `D(m)` (3) |
 //! | `ellipsoid/arm.rs` | one arm's ellipsoids (1)-(6) and its force ellipsoid at the cap |
 //! | `ellipsoid/team.rs` | the team's (8)-(20), (28) and [`ellipsoids`], the whole report |
+//! | `ellipsoid/section.rs` | pure-force sections of the arm (5) and team (19), (28) force ellipsoids at a power level, what a viewer draws |
 //! | `ellipsoid/table.rs` | [`render_table`], the report as text |
 
 mod arm;
 mod form;
+mod section;
 mod table;
 mod team;
 
@@ -76,6 +78,7 @@ use super::status::Settings;
 
 pub use arm::ArmEllipsoids;
 pub use form::{Ellipsoid, gamma_half_integer, unit_ball_volume};
+pub use section::{arm_force_section, arm_matrix, force_rows, force_section, team_force_section};
 pub use table::render_table;
 pub use team::{EllipsoidReport, TeamEllipsoids, ellipsoids, ellipsoids_with_limit};
 

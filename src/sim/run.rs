@@ -22,7 +22,7 @@
 //! recording runs out of disk. In every case the summary (and the observer's files) are
 //! finished.
 //!
-//! Stages, one file each: `step` (one step, and the settle phase: the same step driven by
+//! Stages, one file each: `schedule` (which streams are due at a step), `step` (one step, and the settle phase: the same step driven by
 //! the at-rest motion), `actuate` (torques to `ctrl`, the state check), `account` (whether the
 //! caps could be met, whatever the method), `finish` (the summary).
 
@@ -34,11 +34,13 @@ mod measure;
 pub mod output;
 pub mod plan;
 mod record;
+mod schedule;
 pub mod schemas;
 mod step;
 
 pub use folder::{FolderRun, FolderRunError, run_in_folder};
 pub use record::{McapObserver, time_ns};
+pub use schedule::{Due, SCENE_RESEND_S, Schedule, StreamClock, Streams};
 
 pub use finish::is_disk_full;
 
@@ -84,6 +86,8 @@ pub struct Tick<'a> {
     pub step: usize,
     /// Sim time (s).
     pub time: f64,
+    /// The streams due at this step (`record` is always true here).
+    pub due: Due,
     pub qpos: &'a [f64],
     pub qvel: &'a [f64],
     /// MuJoCo's acceleration in this step.
@@ -121,10 +125,11 @@ pub type ObserverError = Box<dyn std::error::Error + Send + Sync>;
 pub trait Observer {
     /// Before the first step.
     fn start(&mut self, plan: &RunPlan, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError>;
-    /// At every recorded tick.
+    /// At every recorded tick; `tick.due` says which other streams are due at this step.
     fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError>;
-    /// At the visual rate: `data` holds the kinematics of time `time`.
-    fn visual(&mut self, time: f64, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError>;
+    /// At the visual rate: `data` holds the kinematics of time `time`; `due` says which
+    /// streams are due at this step (the plan's [`Streams`] decide).
+    fn visual(&mut self, time: f64, data: &MjData<Box<MjModel>>, due: Due) -> Result<(), ObserverError>;
     /// After the last step (also after a failure); returns the files written.
     fn finish(&mut self, summary: &RunSummary) -> Result<Vec<String>, ObserverError>;
 }
@@ -211,6 +216,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         qvel0: vec![0.0; nv],
         warm0: vec![0.0; nv],
         steps_done: 0,
+        clock: plan.streams.clock(),
         to_origin: (plan.reference.pos != nalgebra::Vector3::zeros()).then(|| plan.reference.inverse()),
     };
     let weld_tc = actuate::weld_time_constant(scene);

@@ -5,12 +5,14 @@
 //! Shared helpers and oracles here; the tests in `ellipsoid/`: `volume.rs` (`D(m)`, Gamma,
 //! Monte Carlo volumes), `analytic.rs` (hand-derived cases), `properties.rs` (property
 //! tests, m = 3 and m = 6), `edge_cases.rs` (caps, singular arms), `api.rs` (the `Ellipsoid`
-//! type, JSON and table output).
+//! type, JSON and table output), `section.rs` (pure-force sections at a power level, what the
+//! recorder draws).
 
 mod analytic;
 mod api;
 mod edge_cases;
 mod properties;
+mod section;
 mod volume;
 
 use approx::assert_relative_eq;

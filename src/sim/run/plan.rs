@@ -9,6 +9,7 @@ use mujoco_rs::mujoco_c::{mjtBias, mjtDyn, mjtGain, mjtTrn};
 use mujoco_rs::prelude::*;
 use nalgebra::Vector3;
 
+pub use super::schedule::{Schedule, Streams};
 use crate::sim::native::{self, NativeBuildError, NativeScene};
 use crate::sim::scene::{Names, ObjectJoints, Scene, SceneError};
 use crate::experiment::load::{Experiment, ExperimentError, inertia_matrix};
@@ -96,39 +97,12 @@ pub struct RunPlan {
     pub dt: f64,
     /// Number of steps.
     pub steps: usize,
-    /// When to record (measure against MuJoCo): `record.rate_hz`.
-    pub record_rate: Schedule,
-    /// When to send transforms: `record.visual_rate_hz`.
-    pub visual_rate: Schedule,
+    /// When each output stream is due: recorded ticks (measured against MuJoCo,
+    /// `record.rate_hz`), transforms (`record.visual_rate_hz`), ellipsoids and arrows, and
+    /// the scene resend (`schedule.rs`).
+    pub streams: Streams,
     /// Output folder.
     pub out_dir: PathBuf,
-}
-
-/// Ticks at `rate_hz` of sim time on a grid of steps `dt`: step `i` (time `i dt`) is a tick
-/// when it is the first step at or after a multiple of `1 / rate_hz`, so a run of T seconds
-/// has `1 + floor((T / dt - 1) rate_hz dt)` ticks (T rate_hz when that is whole) (one per step when the rate exceeds `1 / dt`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Schedule {
-    /// Ticks per step, `rate_hz dt`.
-    per_step: f64,
-}
-
-impl Schedule {
-    /// `rate_hz` (> 0) on steps of `dt` seconds.
-    pub fn new(rate_hz: f64, dt: f64) -> Schedule {
-        Schedule { per_step: rate_hz * dt }
-    }
-
-    /// Whether step `i` is a tick.
-    pub fn is_tick(&self, i: usize) -> bool {
-        if i == 0 || self.per_step >= 1.0 {
-            return true;
-        }
-        // Tick k is due at step k / per_step; step i takes it when i-1 < k / per_step <= i,
-        // i.e. when floor(i per_step) > floor((i-1) per_step).
-        let k = |j: f64| (j * self.per_step + 1e-9).floor();
-        k(i as f64) > k(i as f64 - 1.0)
-    }
 }
 
 /// Resolve `exp` against its scene. `out` overrides the experiment's output folder.
@@ -266,11 +240,10 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
         (None, Some(o)) => PathBuf::from(o),
         (None, None) => PathBuf::from("runs").join(&spec.name),
     };
-    let record_rate = Schedule::new(spec.record.rate_hz, dt);
-    let visual_rate = Schedule::new(spec.record.visual_rate_hz, dt);
+    let streams = Streams::new(spec.record.rate_hz, spec.record.visual_rate_hz, dt);
     let mut scene = scene;
     scene.set_timestep(dt);
-    let plan = RunPlan { experiment: exp, scene, native, arms, trajectory, start, reference, dt, steps, record_rate, visual_rate, out_dir };
+    let plan = RunPlan { experiment: exp, scene, native, arms, trajectory, start, reference, dt, steps, streams, out_dir };
     // Every arm must follow the whole trajectory (reach, joint ranges, conditioning).
     if plan.experiment.spec.control.reach_check
         && let Err(f) = crate::sim::reach::check(&plan)
@@ -326,22 +299,4 @@ fn drive(model: &MjModel, file: &str, id: usize) -> Result<Drive, SetupError> {
         meet(a.min(b), a.max(b));
     }
     Ok(Drive { ctrl, scale, range })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::Schedule;
-
-    #[test]
-    fn schedule_counts_match_the_rate() {
-        for (rate, dt, steps, want) in [(60.0, 0.001, 10_000, 600), (100.0, 0.001, 10_000, 1000), (60.0, 0.002, 5_000, 600), (2000.0, 0.001, 50, 50), (7.0, 0.001, 1000, 7)] {
-            let s = Schedule::new(rate, dt);
-            let n = (0..steps).filter(|&i| s.is_tick(i)).count();
-            assert_eq!(n, want, "rate {rate} dt {dt}");
-        }
-        // 60 Hz on 1 ms steps: gaps of 16 or 17 steps.
-        let s = Schedule::new(60.0, 0.001);
-        let ticks: Vec<usize> = (0..1000).filter(|&i| s.is_tick(i)).collect();
-        assert!(ticks.windows(2).all(|w| (16..=17).contains(&(w[1] - w[0]))), "{ticks:?}");
-    }
 }

@@ -4,8 +4,8 @@
 //! | topic | schema | rate |
 //! |---|---|---|
 //! | `/tf` | `foxglove.FrameTransforms`: world to every body | `record.visual_rate_hz` |
-//! | `/scene/static` | `foxglove.SceneUpdate`: every body's geoms, frame-locked to the body | once per simulated second |
-//! | `/viz/ellipsoids` | `foxglove.SceneUpdate`: arm force ellipsoids at their grasp points, team ellipsoid at `O` | recorded ticks, thinned to at most `record.visual_rate_hz` |
+//! | `/scene/static` | `foxglove.SceneUpdate`: every body's geoms, frame-locked to the body | every [`SCENE_RESEND_S`](super::SCENE_RESEND_S) of sim time, on visual ticks |
+//! | `/viz/ellipsoids` | `foxglove.SceneUpdate`: arm force ellipsoids at their grasp points, team ellipsoid at `O` | recorded ticks, at most `record.visual_rate_hz` |
 //! | `/viz/wrenches` | `foxglove.SceneUpdate`: planned (orange) and transmitted (blue) force arrows per arm | as `/viz/ellipsoids` |
 //! | `/arm/<name>/state` | `coload.ArmState` (JSON) | `record.rate_hz` |
 //! | `/distribution` | `coload.Distribution` (JSON) | `record.rate_hz` |
@@ -13,7 +13,9 @@
 //! | `/validation` | `coload.Validation` (JSON) | `record.rate_hz` |
 //! | `/mujoco/state` | `coload.MujocoState` (JSON): time, qpos, qvel, qacc, qacc_warmstart, ctrl | `record.rate_hz` |
 //!
-//! Our JSON schemas are in [`super::schemas`]. A metadata record `coload` holds the
+//! The plan's [`Streams`](super::Streams) decide every rate; the loop passes what is due as [`Due`]
+//! (`Tick::due`, the argument of [`Observer::visual`]). Our JSON schemas are in
+//! [`super::schemas`]. A metadata record `coload` holds the
 //! experiment file's text and path, the scene file's SHA-256, the versions and the seed; a
 //! metadata record `summary` is written at the end with the run's status.
 //!
@@ -21,13 +23,16 @@
 //! layout with one power-vs-cap pair of series per arm of this run
 //! ([`crate::record::layout`]); it is listed in the summary's `files`.
 //!
-//! **Ellipsoids.** Arm k's force ellipsoid is the set of pure forces `f` (moment zero) it can
-//! apply within its cap: `f^T (A_k)_ff f <= P_k,max` with `A_k = J_k W_k J_k^T` (27) and
-//! `(.)_ff` the force block, semi-axes `sqrt(P / eig)` (N); an arm without a cap is scaled by
-//! its current power. The team's is `f^T (M^-1)_ff f <= sum_k P_k,max` with
-//! `M = sum_k A_k^-1` (19)-(20). Both ignore the offset `o_k` of the load-free torques (the
+//! **Ellipsoids.** [`crate::distributor::ellipsoid`] computes them (`section.rs` there): arm
+//! k's is the set of pure forces `f` (moment zero) it can apply within its cap,
+//! `f^T (A_k)_ff f <= P_k,max` with `A_k = J_k W_k J_k^T` (27) and `(.)_ff` the force block,
+//! semi-axes `sqrt(P / eig)` (N) (the force ellipsoid (5) at the cap); an arm without a cap is
+//! scaled by its current power. The team's is `f^T (M^-1)_ff f <= sum_k P_k,max` with
+//! `M = sum_k A_k^-1` (19), (28). Both ignore the offset `o_k` of the load-free torques (the
 //! ellipsoids show capability directions, not the current operating point). Drawn at
-//! [`FORCE_SCALE`] m per N, like the arrows. Planar scenes draw the x-z part with a thin y axis.
+//! [`FORCE_SCALE`] m per N, like the arrows, each semi-axis at most [`MAX_SEMI_AXIS_M`], axes in
+//! order of decreasing semi-axis. Planar scenes draw the x-z ellipse as a flat ellipsoid whose
+//! y semi-axis is [`PLANAR_THICKNESS`] `sqrt(P)` N.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -35,10 +40,12 @@ use std::path::{Path, PathBuf};
 use foxglove::schemas::{FrameTransforms, SceneEntity, SceneUpdate};
 use mujoco_rs::mujoco_c::_mjtGeomBase as mjtGeomBase;
 use mujoco_rs::prelude::*;
-use nalgebra::{Matrix3, Matrix6, SymmetricEigen};
+use nalgebra::{DMatrix, Matrix3};
 
+use super::Due;
 use super::schemas;
 use super::{Observer, ObserverError, Tick};
+use crate::distributor::ellipsoid::{Ellipsoid, arm_force_section, arm_matrix, team_force_section};
 use crate::sim::run::plan::RunPlan;
 use crate::record::foxglove as fx;
 use crate::record::background::{Background, Build, DEFAULT_QUEUE, Json, Proto};
@@ -48,6 +55,14 @@ use crate::report::summary::RunSummary;
 
 /// Metres per newton of the force arrows and ellipsoids.
 pub const FORCE_SCALE: f64 = 0.01;
+
+/// Longest drawn semi-axis of a force ellipsoid (m): a nearly singular direction is drawn
+/// this long instead of across the whole scene.
+pub const MAX_SEMI_AXIS_M: f64 = 10.0;
+
+/// The y semi-axis of a planar scene's force ellipsoids, in N per unit power^1/2 (before
+/// [`FORCE_SCALE`]): `1e-6 sqrt(P)`, a flat disc in the x-z plane.
+pub const PLANAR_THICKNESS: f64 = 1e-6;
 
 /// Sim time (s) to MCAP nanoseconds.
 pub fn time_ns(t: f64) -> u64 {
@@ -126,13 +141,9 @@ pub struct McapObserver {
     ch: Option<Channels>,
     bodies: Vec<fx::BodyGeoms>,
     frames: std::sync::Arc<Vec<String>>,
-    last_scene_ns: Option<u64>,
-    last_viz_ns: Option<u64>,
     arm_topics: Vec<String>,
     /// Per arm: the entity ids of its ellipsoid, planned and transmitted arrows.
     viz_ids: std::sync::Arc<Vec<[String; 3]>>,
-    viz_period_ns: u64,
-    half_step_ns: u64,
     planar: bool,
 }
 
@@ -145,12 +156,8 @@ impl McapObserver {
             ch: None,
             bodies: Vec::new(),
             frames: std::sync::Arc::new(Vec::new()),
-            last_scene_ns: None,
-            last_viz_ns: None,
             arm_topics: Vec::new(),
             viz_ids: std::sync::Arc::new(Vec::new()),
-            viz_period_ns: 0,
-            half_step_ns: 0,
             planar: false,
         }
     }
@@ -159,8 +166,8 @@ impl McapObserver {
         self.rec.as_mut().ok_or_else(|| "the recorder is not open".into())
     }
 
-    /// Queue `value` as JSON (non-finite numbers are refused, naming the field): encoded now,
-    /// or by the writer thread.
+    /// Queue `value` as JSON (non-finite numbers are refused, naming the field): encoded on
+    /// this thread, or by the writer thread.
     fn json<T: serde::Serialize + Send + 'static>(&mut self, ch: ChannelId, topic: &str, t_ns: u64, value: T) -> Result<(), ObserverError> {
         match self.rec()? {
             Sink::Thread(bg) => Ok(bg.send_deferred(ch, t_ns, Box::new(Json(value)))?),
@@ -174,8 +181,8 @@ impl McapObserver {
         }
     }
 
-    /// Queue a Foxglove message that `build` makes: built and encoded now, or both by the
-    /// writer thread.
+    /// Queue a Foxglove message that `build` makes: built and encoded on this thread, or both
+    /// by the writer thread.
     fn fox_built<M: foxglove::Encode + Send + 'static, F: FnOnce() -> M + Send + 'static>(&mut self, ch: ChannelId, t_ns: u64, build: F) -> Result<(), ObserverError> {
         match self.rec()? {
             Sink::Thread(bg) => Ok(bg.send_deferred(ch, t_ns, Box::new(Build(build)))?),
@@ -183,7 +190,7 @@ impl McapObserver {
         }
     }
 
-    /// Queue a Foxglove message (protobuf): encoded now, or by the writer thread.
+    /// Queue a Foxglove message (protobuf): encoded on this thread, or by the writer thread.
     fn fox<T: foxglove::Encode + Send + 'static>(&mut self, ch: ChannelId, t_ns: u64, msg: T) -> Result<(), ObserverError> {
         match self.rec()? {
             Sink::Thread(bg) => Ok(bg.send_deferred(ch, t_ns, Box::new(Proto(msg)))?),
@@ -249,8 +256,8 @@ fn scene_geoms(model: &MjModel) -> Vec<fx::BodyGeoms> {
 
 /// One arm's inputs of `/viz/*` (see the module docs).
 struct VizArm {
-    /// `A_k` padded to 6 x 6.
-    a: Matrix6<f64>,
+    /// `A_k = J_k W_k J_k^T` (27), m x m.
+    a: DMatrix<f64>,
     /// The power level the ellipsoid is drawn at (the cap, else the current power).
     level: f64,
     /// Grasp point (world, m) and the planned and transmitted forces (N).
@@ -262,62 +269,45 @@ struct VizArm {
 /// The arm and team force ellipsoids (module docs).
 fn ellipsoids(t_ns: u64, arms: &[VizArm], ids: &[[String; 3]], centre: [f64; 3], planar: bool) -> Vec<SceneEntity> {
     let mut ell = Vec::with_capacity(arms.len() + 1);
-    let mut team = Matrix6::<f64>::zeros();
-    let mut team_ok = true;
-    let mut team_level = 0.0;
     for (v, id) in arms.iter().zip(ids) {
-        match v.a.cholesky() {
-            Some(ch) => team += ch.inverse(),
-            None => team_ok = false,
-        }
-        team_level += v.level;
-        if let Some((axes, semi)) = ellipsoid_axes(&force_block(&v.a, planar), v.level) {
+        if let Some(e) = arm_force_section(&v.a, v.level) {
+            let (axes, semi) = drawn(&e, v.level, planar);
             ell.push(fx::ellipsoid_entity(t_ns, &id[0], "world", v.at, &axes, semi, [0.3, 0.7, 1.0, 0.25]));
         }
     }
-    // The identity padding of each A_k adds N to the unused block of the sum; the force block
-    // (top-left) is not affected.
-    if team_ok
-        && let Some(ch) = team.cholesky()
-        && let Some((axes, semi)) = ellipsoid_axes(&force_block(&ch.inverse(), planar), team_level)
-    {
+    let a: Vec<DMatrix<f64>> = arms.iter().map(|v| v.a.clone()).collect();
+    let team_level: f64 = arms.iter().map(|v| v.level).sum();
+    if let Some(e) = team_force_section(&a, team_level) {
+        let (axes, semi) = drawn(&e, team_level, planar);
         ell.push(fx::ellipsoid_entity(t_ns, "ellipsoid/team", "world", centre, &axes, semi, [0.2, 1.0, 0.4, 0.2]));
     }
     ell
 }
 
-/// The force block of a quadratic form as a 3x3 matrix (planar `[fx, fz, my]`: x-z block,
-/// with a tiny y entry so the ellipsoid is drawn flat).
-fn force_block(q: &Matrix6<f64>, planar: bool) -> Matrix3<f64> {
+/// A force section at power `level` in world axes for drawing: unit axes (columns) and
+/// semi-axes (m, after [`FORCE_SCALE`], at most [`MAX_SEMI_AXIS_M`]). A planar (x-z) section
+/// gets the y axis third, [`PLANAR_THICKNESS`] `sqrt(level)` long.
+fn drawn(e: &Ellipsoid, level: f64, planar: bool) -> (Matrix3<f64>, [f64; 3]) {
+    let m = |s: f64| (s * FORCE_SCALE).min(MAX_SEMI_AXIS_M);
+    let (ax, semi) = (&e.axes, &e.semi_axes);
     if planar {
-        Matrix3::new(q[(0, 0)], 0.0, q[(0, 1)], 0.0, 1e12, 0.0, q[(1, 0)], 0.0, q[(1, 1)])
+        let col = |c: usize| [ax[(0, c)], 0.0, ax[(1, c)]];
+        let (a0, a1) = (col(0), col(1));
+        let axes = Matrix3::new(a0[0], a1[0], 0.0, 0.0, 0.0, 1.0, a0[2], a1[2], 0.0);
+        (axes, [m(semi[0]), m(semi[1]), m(PLANAR_THICKNESS * level.sqrt())])
     } else {
-        Matrix3::from_fn(|r, c| q[(r, c)])
+        (Matrix3::from_fn(|r, c| ax[(r, c)]), [m(semi[0]), m(semi[1]), m(semi[2])])
     }
-}
-
-/// Axes and semi-axes (m, after [`FORCE_SCALE`]) of `{f : f^T q f <= level}`.
-fn ellipsoid_axes(q: &Matrix3<f64>, level: f64) -> Option<(Matrix3<f64>, [f64; 3])> {
-    let e = SymmetricEigen::new(*q);
-    let mut semi = [0.0; 3];
-    for (s, &l) in semi.iter_mut().zip(e.eigenvalues.iter()) {
-        if !(l > 0.0 && level > 0.0) {
-            return None;
-        }
-        *s = ((level / l).sqrt() * FORCE_SCALE).min(10.0);
-    }
-    semi.iter().all(|s| s.is_finite()).then_some((e.eigenvectors, semi))
 }
 
 impl Observer for McapObserver {
     fn start(&mut self, plan: &RunPlan, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError> {
-        // zstd level 1: about half the compression time of the default level 3 for ~10 % larger files.
+        // zstd level 1, the fastest: the recording must keep up with the loop; the files are
+        // somewhat larger than at the default level 3.
         let mut rec = Recorder::create(&self.path, RecordOptions { compression_level: 1, ..RecordOptions::default() })?;
         let model = data.model();
         let lay = plan.scene.layout();
         self.planar = lay.task.dim() == 3;
-        self.viz_period_ns = (1e9 / plan.experiment.spec.record.visual_rate_hz).round() as u64;
-        self.half_step_ns = time_ns(0.5 * plan.dt);
         let ch = Channels {
             tf: rec.foxglove_channel::<FrameTransforms>("/tf")?,
             scene: rec.foxglove_channel::<SceneUpdate>("/scene/static")?,
@@ -374,32 +364,21 @@ impl Observer for McapObserver {
         self.json(obj_ch, "/object", t_ns, schemas::ObjectMsg::new(tick))?;
         self.json(val_ch, "/validation", t_ns, schemas::ValidationMsg::new(tick))?;
         self.json(mj_ch, "/mujoco/state", t_ns, schemas::MujocoStateMsg::new(tick))?;
-        // Force ellipsoids and arrows, at most at the visual rate.
-        if self.last_viz_ns.is_some_and(|last| t_ns + self.half_step_ns < last + self.viz_period_ns) {
+        // Force ellipsoids and arrows, when the plan's streams say so.
+        if !tick.due.viz {
             return Ok(());
         }
-        self.last_viz_ns = Some(t_ns);
         let o = tick.pose.pos;
         let p = tick.problem;
-        let m = p.m();
-        // The loop's part: A_k = J_k W_k J_k^T (27) in the top-left m x m block of a 6 x 6
-        // (identity elsewhere, so inverses and the team sum stay block-diagonal), the grasp
-        // points and the forces; the writer thread (or, on one thread, this call) does the
-        // decompositions and builds the entities.
+        // The loop's part: A_k = J_k W_k J_k^T (27), the grasp points and the forces; the
+        // writer thread (or, on one thread, this call) does the decompositions and builds the
+        // entities.
         let arms: Vec<VizArm> = p
             .arms()
             .iter()
             .enumerate()
             .map(|(k, arm)| {
-                let j = &arm.jacobian;
-                let mut a = Matrix6::<f64>::identity();
-                for r in 0..m {
-                    for c in 0..=r {
-                        let v: f64 = (0..arm.joints()).map(|i| j[(r, i)] * arm.weight_of(i) * j[(c, i)]).sum();
-                        a[(r, c)] = v;
-                        a[(c, r)] = v;
-                    }
-                }
+                let a = arm_matrix(arm);
                 let g = arm.grasp_point.as_ref().map_or([0.0; 3], |g| if planar { [g[0], 0.0, g[1]] } else { [g[0], g[1], g[2]] });
                 let f = |v: &[f64]| if planar { [v[0], 0.0, v[1]] } else { [v[0], v[1], v[2]] };
                 VizArm {
@@ -426,17 +405,15 @@ impl Observer for McapObserver {
         Ok(())
     }
 
-    fn visual(&mut self, time: f64, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError> {
+    fn visual(&mut self, time: f64, data: &MjData<Box<MjModel>>, due: Due) -> Result<(), ObserverError> {
         let t_ns = time_ns(time);
         let (tf, scene) = {
             let ch = self.ch.as_ref().ok_or("the recorder is not open")?;
             (ch.tf, ch.scene)
         };
-        let resend = self.last_scene_ns.is_none_or(|last| t_ns >= last + 1_000_000_000);
-        if resend {
+        if due.scene {
             let msg = fx::scene_update(t_ns, &self.bodies);
             self.fox(scene, t_ns, msg)?;
-            self.last_scene_ns = Some(t_ns);
         }
         let (xpos, xquat) = (data.xpos(), data.xquat());
         let n = self.frames.len();

@@ -8,7 +8,8 @@ use mujoco_rs::prelude::*;
 
 use super::account::cap_feasibility;
 use super::actuate::{gains_hint, mujoco_divergence, write_ctrl};
-use super::{ArmTick, Observer, Stop, Tick};
+use super::schedule::StreamClock;
+use super::{ArmTick, Due, Observer, Stop, Tick};
 use crate::distributor::{Distributor, Status};
 use crate::experiment::control::commanded_acceleration;
 use crate::experiment::spec::InfeasiblePolicy;
@@ -51,6 +52,8 @@ pub(super) struct Stepper<'p> {
     pub warm0: Vec<f64>,
     /// Steps of the run completed (`mj_step2` done).
     pub steps_done: usize,
+    /// Which streams are due at each step of the run (the plan's schedule).
+    pub clock: StreamClock,
     /// The body origin's frame seen from the reference point's (`plan.reference` inverted),
     /// `None` when the reference point is the origin.
     pub to_origin: Option<Pose>,
@@ -59,7 +62,7 @@ pub(super) struct Stepper<'p> {
 impl Stepper<'_> {
     /// One step of `phase`.
     pub(super) fn step(&mut self, phase: Phase, mut observer: Option<&mut (dyn Observer + '_)>) -> Result<(), Stop> {
-        let Stepper { plan, data, oracle, ctl, at_tick, between_ticks, cap_scale_solver, tally, ticks, clamped, qacc_cmd, scratch, qpos0, qvel0, warm0, steps_done, to_origin } = self;
+        let Stepper { plan, data, oracle, ctl, at_tick, between_ticks, cap_scale_solver, tally, ticks, clamped, qacc_cmd, scratch, qpos0, qvel0, warm0, steps_done, clock, to_origin } = self;
         let plan: &RunPlan = plan;
         let spec = &plan.experiment.spec;
         let lay = plan.scene.layout();
@@ -72,7 +75,8 @@ impl Stepper<'_> {
         let t = data.time();
         // Where, for a message (built only when the step stops).
         let at = || if settling { "while settling".to_owned() } else { format!("at t = {} s", crate::report::summary::steps_to_time(step, plan.dt)) };
-        let record = !settling && plan.record_rate.is_tick(step);
+        let due = if settling { Due::default() } else { clock.due(step) };
+        let record = due.record;
         let (pose, twist) = object_state(lay, data.xpos(), data.xquat(), data.qvel());
         // The trajectory moves the reference point's frame P; the controller works at the body
         // origin O, whose desired motion follows rigidly. Tracking is measured at P.
@@ -159,6 +163,7 @@ impl Stepper<'_> {
                 let tick = Tick {
                     step,
                     time: t,
+                    due,
                     qpos: qpos0,
                     qvel: qvel0,
                     qacc: data.qacc(),
@@ -180,11 +185,10 @@ impl Stepper<'_> {
                 obs.tick(&tick).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {}", at())))?;
             }
         }
-        if !settling
-            && plan.visual_rate.is_tick(step)
+        if due.visual
             && let Some(obs) = observer
         {
-            obs.visual(t, data).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {}", at())))?;
+            obs.visual(t, data, due).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {}", at())))?;
         }
         Ok(())
     }
