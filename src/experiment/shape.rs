@@ -83,6 +83,7 @@ const FIELDS: &[(&str, Want)] = &[
     ("record.out", Want::Text("a folder path")),
     ("record.mcap", Want::Bool),
     ("record.writer_thread", Want::Bool),
+    ("record.series", Want::Bool),
 ];
 
 fn matches(pattern: &str, path: &[String]) -> bool {

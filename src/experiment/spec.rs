@@ -363,10 +363,14 @@ pub struct RecordSpec {
     /// Default true; the file is byte for byte the same either way. `false` keeps the whole
     /// run on one thread (recording then costs about 1.5x as much wall time; see the README).
     pub writer_thread: bool,
+    /// Write `series.csv`: one row per recorded tick of each arm's power, cap and
+    /// utilisation, the wrench and tracking errors, s* and the solve time
+    /// (`src/sim/run/series.rs`). Default false; a study sweep turns it on.
+    pub series: bool,
 }
 
 impl Default for RecordSpec {
     fn default() -> Self {
-        RecordSpec { rate_hz: 100.0, visual_rate_hz: 60.0, out: None, mcap: true, writer_thread: true }
+        RecordSpec { rate_hz: 100.0, visual_rate_hz: 60.0, out: None, mcap: true, writer_thread: true, series: false }
     }
 }

@@ -35,10 +35,12 @@ pub mod output;
 pub mod plan;
 mod record;
 pub mod schemas;
+pub mod series;
 mod step;
 
 pub use folder::{FolderRun, FolderRunError, run_in_folder};
 pub use record::{McapObserver, time_ns};
+pub use series::SeriesObserver;
 
 pub use finish::is_disk_full;
 

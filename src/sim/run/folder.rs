@@ -1,14 +1,16 @@
 //! A run that owns everything it writes: [`run_in_folder`] locks the plan's output folder,
-//! records `run.mcap` (and `layout.json`) when the experiment asks for it, runs, and writes
-//! `summary.json` atomically. The CLI, a study worker and the tests get the same files from
+//! records `run.mcap` (and `layout.json`) and `series.csv` when the experiment asks for them
+//! (`record.mcap`, `record.series`), runs, and writes `summary.json` atomically. The CLI, a study worker and the tests get the same files from
 //! this one call; [`super::run`] is the lower-level call with an observer of one's own.
 
 use std::path::PathBuf;
 
 use super::output::{OutputDir, OutputError};
-use super::{McapObserver, Observer, RunOptions, run};
+use super::series::{SERIES_FILE, SeriesObserver};
+use super::{McapObserver, Observer, ObserverError, RunOptions, Tick, run};
 use crate::report::summary::{RunStatus, RunSummary};
 use crate::sim::run::plan::{RunPlan, SetupError};
+use mujoco_rs::prelude::*;
 
 /// Why a run could not start in its folder.
 #[derive(Debug, thiserror::Error)]
@@ -59,8 +61,16 @@ impl FolderRun {
 /// first step is a status in the summary instead.
 pub fn run_in_folder(plan: &RunPlan, opts: RunOptions) -> Result<FolderRun, FolderRunError> {
     let out = OutputDir::lock(&plan.out_dir)?;
-    let mut mcap = plan.experiment.spec.record.mcap.then(|| McapObserver::new(out.path().join("run.mcap")));
-    let observer = mcap.as_mut().map(|m| m as &mut dyn Observer);
+    let record = &plan.experiment.spec.record;
+    let mut observers: Vec<Box<dyn Observer>> = Vec::new();
+    if record.mcap {
+        observers.push(Box::new(McapObserver::new(out.path().join("run.mcap"))));
+    }
+    if record.series {
+        observers.push(Box::new(SeriesObserver::new(out.path().join(SERIES_FILE))));
+    }
+    let mut fan = Fanout(observers);
+    let observer = (!fan.0.is_empty()).then_some(&mut fan as &mut dyn Observer);
     let mut summary = run(plan, observer, opts)?;
     let summary_error = out.write_summary(&summary).err();
     if let Some(e) = &summary_error {
@@ -70,4 +80,36 @@ pub fn run_in_folder(plan: &RunPlan, opts: RunOptions) -> Result<FolderRun, Fold
         }
     }
     Ok(FolderRun { summary, dir: out.path().to_owned(), summary_error })
+}
+
+/// Several observers as one, called in order; the first error stops the call (every observer
+/// is still finished, so that each closes its file).
+struct Fanout(Vec<Box<dyn Observer>>);
+
+impl Observer for Fanout {
+    fn start(&mut self, plan: &RunPlan, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError> {
+        self.0.iter_mut().try_for_each(|o| o.start(plan, data))
+    }
+
+    fn tick(&mut self, tick: &Tick<'_>) -> Result<(), ObserverError> {
+        self.0.iter_mut().try_for_each(|o| o.tick(tick))
+    }
+
+    fn visual(&mut self, time: f64, data: &MjData<Box<MjModel>>) -> Result<(), ObserverError> {
+        self.0.iter_mut().try_for_each(|o| o.visual(time, data))
+    }
+
+    fn finish(&mut self, summary: &RunSummary) -> Result<Vec<String>, ObserverError> {
+        let mut files = Vec::new();
+        let mut first_error = None;
+        for o in &mut self.0 {
+            match o.finish(summary) {
+                Ok(f) => files.extend(f),
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        first_error.map_or(Ok(files), Err)
+    }
 }
