@@ -135,6 +135,20 @@ enum Command {
         #[arg(long, short, value_enum, default_value = "table")]
         format: Format,
     },
+    /// Results and report of a study: merge the folders `coload sweep` wrote (shards of one
+    /// study), check every point ran exactly once, and write results.csv, results.jsonl,
+    /// report.md, report.html, paired.tex and figures/ (see studies/README.md).
+    Report {
+        /// Study folder(s) (`coload sweep --out DIR`; several for shards written apart).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder (default: the first study folder).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Report a study with missing or duplicated points, saying so at the top.
+        #[arg(long)]
+        partial: bool,
+    },
     /// Print the versions of coload and of the MuJoCo library it runs with.
     Version,
 }
@@ -272,6 +286,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             // 1: corrupt chunks were skipped (listed in the report); the rest was kept.
             Ok(if report.dropped.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
+        Command::Report { dirs, out, partial } => {
+            let done = coload::report::study::report(&dirs, &coload::report::study::ReportOptions { out, partial })?;
+            if !done.problems.is_empty() {
+                eprintln!("coload: warning: partial report: {}", done.problems);
+            }
+            emit(&format!("reported {} runs ({} pairs) in {}: {} files\n", done.runs, done.pairs, done.out.display(), done.files.len()));
+            Ok(ExitCode::SUCCESS)
         }
         Command::Version => {
             println!("coload {}", env!("CARGO_PKG_VERSION"));

@@ -2,6 +2,7 @@
 //! run with the accumulators that build it.
 
 pub mod accumulate;
+pub mod study;
 pub mod summary;
 pub mod table;
 pub mod warnings;

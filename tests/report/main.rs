@@ -4,4 +4,5 @@
 #![cfg(feature = "sim")]
 
 mod common;
+mod complete;
 mod series;

@@ -1,0 +1,149 @@
+//! One figure drawn twice from the same code: `figures/<name>.png` (plotters' bitmap backend,
+//! text from the bundled font: [`super::glyph`]) and `figures/<name>.svg` (plotters' SVG
+//! backend), and the SVG text kept for the HTML page, which inlines it.
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::error::StudyError;
+use super::glyph::GlyphBackend;
+
+/// Something that draws itself on any plotters backend.
+pub trait Draw {
+    /// Draw on `root` (already filled white).
+    ///
+    /// # Errors
+    /// plotters' error, as text.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// A figure written to disk.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// File stem in `figures/`.
+    pub name: String,
+    /// What it shows, for the page (one sentence).
+    pub caption: String,
+    pub png: PathBuf,
+    pub svg: PathBuf,
+    /// The SVG document, for inlining.
+    pub svg_text: String,
+}
+
+/// Text of a plotters error.
+pub fn err<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, plot: &impl Draw) -> Result<(), String> {
+    root.fill(&WHITE).map_err(err)?;
+    plot.draw(&root)?;
+    root.present().map_err(err)
+}
+
+/// Draw `plot` at `size` px into `dir/<name>.png` and `.svg`.
+///
+/// # Errors
+/// [`StudyError::Figure`] naming the file; `Write` when the SVG cannot be written.
+pub fn render(dir: &Path, name: &str, caption: &str, size: (u32, u32), plot: &impl Draw) -> Result<Figure, StudyError> {
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    let fail = |path: &Path, message: String| StudyError::Figure { path: path.to_owned(), message };
+    let mut svg_text = String::new();
+    draw_on(SVGBackend::with_string(&mut svg_text, size).into_drawing_area(), plot).map_err(|m| fail(&svg, m))?;
+    std::fs::write(&svg, &svg_text).map_err(|source| StudyError::Write { path: svg.clone(), source })?;
+    draw_on(GlyphBackend(BitMapBackend::new(&png, size)).into_drawing_area(), plot).map_err(|m| fail(&png, m))?;
+    Ok(Figure { name: name.to_owned(), caption: caption.to_owned(), png, svg, svg_text })
+}
+
+/// The colours of the figures' series (a colour-blind safe palette, Okabe and Ito).
+pub const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(230, 159, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(86, 180, 233),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 0, 0),
+];
+
+/// Colour number `i` of [`PALETTE`].
+pub fn colour(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// `[lo, hi]` widened by 5 % each side (and to a unit range when flat).
+pub fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    let span = hi - lo;
+    if span <= f64::EPSILON * hi.abs().max(1.0) {
+        let d = (hi.abs() * 0.05).max(1e-9);
+        return (lo - d, hi + d);
+    }
+    (lo - 0.05 * span, hi + 0.05 * span)
+}
+
+/// The font size of axis labels and legends (px).
+pub const LABEL: u32 = 18;
+/// The font size of tick labels (px).
+pub const TICK: u32 = 15;
+/// The font size of titles (px).
+pub const TITLE: u32 = 20;
+
+/// A tick label: at most 6 significant digits, without trailing zeros (`250`, `0.05`,
+/// `1.5e-7`).
+pub fn tick(v: &f64) -> String {
+    let s = super::table::num(Some(*v), 6);
+    if s.contains('e') || !s.contains('.') {
+        return s;
+    }
+    s.trim_end_matches('0').trim_end_matches('.').to_owned()
+}
+
+/// What a legend entry shows.
+#[derive(Debug, Clone, Copy)]
+pub enum Mark {
+    /// A line; dashed with `(dash, gap)` px when given.
+    Line(RGBColor, Option<(i32, i32)>),
+    /// A filled circle.
+    Circle(RGBColor),
+    /// A filled triangle.
+    Triangle(RGBColor),
+}
+
+/// Height of a legend strip (px).
+pub const LEGEND_H: u32 = 34;
+
+/// A one-line legend drawn in `strip` (a band above the plot, so that it never covers data),
+/// from `x0` px.
+///
+/// # Errors
+/// plotters' error, as text.
+pub fn legend<DB: DrawingBackend>(strip: &DrawingArea<DB, Shift>, x0: i32, entries: &[(String, Mark)]) -> Result<(), String> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let y = (LEGEND_H / 2) as i32;
+    let mut x = x0;
+    for (label, mark) in entries {
+        match *mark {
+            Mark::Line(c, None) => strip.draw(&PathElement::new(vec![(x, y), (x + 36, y)], c.stroke_width(3))).map_err(err)?,
+            Mark::Line(c, Some((dash, gap))) => {
+                let mut a = x;
+                while a < x + 36 {
+                    strip.draw(&PathElement::new(vec![(a, y), ((a + dash).min(x + 36), y)], c.stroke_width(3))).map_err(err)?;
+                    a += dash + gap;
+                }
+            }
+            Mark::Circle(c) => strip.draw(&Circle::new((x + 18, y), 6, c.filled())).map_err(err)?,
+            Mark::Triangle(c) => strip.draw(&TriangleMarker::new((x + 18, y), 7, c.filled())).map_err(err)?,
+        }
+        let font = TextStyle::from(("sans-serif", LABEL).into_font());
+        strip.draw(&Text::new(label.clone(), (x + 44, y), font.clone().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center)))).map_err(err)?;
+        let (w, _) = strip.estimate_text_size(label, &font).map_err(err)?;
+        x += 44 + w as i32 + 40;
+    }
+    Ok(())
+}

@@ -1,0 +1,7 @@
+//! The report's figures, one file each: per-arm power against time ([`power`]), the energy
+//! cost of the caps against their tightness ([`energy`]), solver time by method
+//! ([`solver`]).
+
+pub mod energy;
+pub mod power;
+pub mod solver;
