@@ -5,4 +5,7 @@
 
 mod common;
 mod complete;
+mod merge;
+mod page;
+mod python;
 mod series;

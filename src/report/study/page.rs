@@ -122,7 +122,7 @@ impl Page<'_> {
              body {{ font-family: sans-serif; margin: 2em; max-width: 1400px; }}\n\
              table {{ border-collapse: collapse; margin: 1em 0; font-size: 0.9em; }}\n\
              th, td {{ border: 1px solid #bbb; padding: 0.25em 0.5em; }}\n\
-             th {{ background: #eee; }}\n td.n {{ text-align: right; font-variant-numeric: tabular-nums; }}\n\
+             th {{ background: #eee; }}\n td.n {{ text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }}\n\
              .partial {{ background: #fdd; border: 2px solid #c00; padding: 0.5em; font-weight: bold; }}\n\
              figure {{ margin: 1.5em 0; }} figure svg {{ max-width: 100%; height: auto; }}\n\
              </style>\n</head>\n<body>\n<h1>{title}</h1>\n"
