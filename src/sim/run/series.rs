@@ -147,7 +147,7 @@ mod tests {
 
     #[test]
     fn cells_round_trip_and_non_finite_is_empty() {
-        for x in [0.1, 1.0 / 3.0, 1e-300, 123456789.123456789, -2.5e17, 5e-324] {
+        for x in [0.1, 1.0 / 3.0, 1e-300, 123456789.12345679, -2.5e17, 5e-324] {
             let mut s = String::new();
             cell(&mut s, Some(x));
             assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{s}");
