@@ -12,6 +12,8 @@
 //! `recover`: 0 every complete chunk kept (a killed run's cut-off open chunk was never
 //! complete), 1 corrupt chunks were skipped and are listed (the rest was kept).
 //! `inspect --verify`: 0 every chunk intact and the counts agree, 1 problems found (listed).
+//! `report`: 0 written; 2 when the study is not whole (missing or duplicated points, listed;
+//! `--partial` reports it anyway), its folders hold different studies, or a file is bad.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
