@@ -12,6 +12,8 @@
 //! `recover`: 0 every complete chunk kept (a killed run's cut-off open chunk was never
 //! complete), 1 corrupt chunks were skipped and are listed (the rest was kept).
 //! `inspect --verify`: 0 every chunk intact and the counts agree, 1 problems found (listed).
+//! `report`: 0 written; 2 when the study is not whole (missing or duplicated points, listed;
+//! `--partial` reports it anyway), its folders hold different studies, or a file is bad.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -139,6 +141,20 @@ enum Command {
         /// Output format of the report.
         #[arg(long, short, value_enum, default_value = "table")]
         format: Format,
+    },
+    /// Results and report of a study: merge the folders `coload sweep` wrote (shards of one
+    /// study), check every point ran exactly once, and write results.csv, results.jsonl,
+    /// report.md, report.html, paired.tex and figures/ (see studies/README.md).
+    Report {
+        /// Study folder(s) (`coload sweep --out DIR`; several for shards written apart).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder (default: the first study folder).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Report a study with missing or duplicated points, saying so at the top.
+        #[arg(long)]
+        partial: bool,
     },
     /// Print the versions of coload and of the MuJoCo library it runs with.
     Version,
@@ -280,6 +296,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             // 1: corrupt chunks were skipped (listed in the report); the rest was kept.
             Ok(if report.dropped.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
+        Command::Report { dirs, out, partial } => {
+            let done = coload::report::study::report(&dirs, &coload::report::study::ReportOptions { out, partial })?;
+            if !done.problems.is_empty() {
+                eprintln!("coload: warning: partial report: {}", done.problems);
+            }
+            emit(&format!("reported {} runs ({} pairs) in {}: {} files\n", done.runs, done.pairs, done.out.display(), done.files.len()));
+            Ok(ExitCode::SUCCESS)
         }
         Command::Version => {
             println!("coload {}", env!("CARGO_PKG_VERSION"));

@@ -3,6 +3,7 @@
 
 pub mod distribution;
 pub mod scaling;
+pub mod study;
 pub mod summary;
 pub mod table;
 pub mod warnings;

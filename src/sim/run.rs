@@ -37,12 +37,14 @@ pub mod plan;
 mod record;
 mod schedule;
 pub mod schemas;
+pub mod series;
 mod step;
 mod tally;
 
 pub use folder::{FolderRun, FolderRunError, run_in_folder};
 pub use record::{McapObserver, time_ns};
 pub use schedule::{Due, SCENE_RESEND_S, Schedule, StreamClock, Streams};
+pub use series::SeriesObserver;
 
 pub use finish::is_disk_full;
 
