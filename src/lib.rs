@@ -11,6 +11,7 @@
 //! - [`yaml_guard`]: the YAML pre-check of experiment and problem files (depth, tags, anchors,
 //!   duplicate keys, one document) and typed parsing that keeps every error's place.
 //! - `sim` (feature `sim`): the only code that touches MuJoCo.
+//! - `study` (feature `sim`): study files and `coload sweep` (`studies/README.md`).
 
 pub mod distributor;
 pub mod experiment;
@@ -22,3 +23,5 @@ pub mod yaml_guard;
 
 #[cfg(feature = "sim")]
 pub mod sim;
+#[cfg(feature = "sim")]
+pub mod study;

@@ -9,6 +9,10 @@
 //! also when the output folder is in use by another run. The summary is written (atomically)
 //! and printed in every case.
 //!
+//! `sweep`: 0 every point of the study (or shard) completed, 5 some point did not (diverged,
+//! failed, disk_full, or could not run: listed), 128 + the signal when interrupted, 2 bad
+//! input (the study, its points, the output folder, `--shard`; nothing ran).
+//!
 //! `recover`: 0 every complete chunk kept (a killed run's cut-off open chunk was never
 //! complete), 1 corrupt chunks were skipped and are listed (the rest was kept).
 //! `inspect --verify`: 0 every chunk intact and the counts agree, 1 problems found (listed).
@@ -109,6 +113,38 @@ enum Command {
         /// exceeded, clamped actuators, iteration limits, a short settle phase).
         #[arg(long)]
         strict: bool,
+    },
+    /// Run every point of a study (studies/README.md) in parallel: DIR/study.json, then
+    /// DIR/runs/<point>/ for each point (summary.json, point.json, series.csv, run.mcap).
+    /// Started again with the same command, it skips complete points and redoes the rest.
+    #[cfg(feature = "sim")]
+    Sweep {
+        /// Study file (YAML, see studies/README.md).
+        study: PathBuf,
+        /// Output folder (new, empty, or holding this study's earlier sweep).
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Worker threads (default: the available cores).
+        #[arg(long, short)]
+        jobs: Option<usize>,
+        /// Run only the points whose index is I mod N (`I/N`), or `auto`: from a Slurm job
+        /// array (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_COUNT) or a Kubernetes indexed Job
+        /// (JOB_COMPLETION_INDEX with --shard-count).
+        #[arg(long)]
+        shard: Option<String>,
+        /// The shard count of `--shard auto` with JOB_COMPLETION_INDEX.
+        #[arg(long)]
+        shard_count: Option<usize>,
+        /// Demand that OUT already holds this study's sweep (a matching OUT is resumed
+        /// without the flag too; this only refuses to start a new one).
+        #[arg(long)]
+        resume: bool,
+        /// Allow a study of more points than its limit (max_points, default 1000).
+        #[arg(long)]
+        max_points: Option<usize>,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// List an MCAP file's channels, schemas, message counts, time range and metadata; says
     /// whether it was finished (a killed run's file is not: see `recover`).
@@ -253,6 +289,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         #[cfg(feature = "sim")]
         Command::Run { experiment, out, duration, method, format, quiet, strict } => run_experiment(&experiment, out, duration, method, format, quiet, strict),
+        #[cfg(feature = "sim")]
+        Command::Sweep { study, out, jobs, shard, shard_count, resume, max_points, quiet } => sweep(&study, &out, jobs, shard.as_deref(), shard_count, resume, max_points, quiet),
         Command::Inspect { file, format, verify } => {
             let mut report = coload::record::inspect(&file)?;
             if verify {
@@ -355,4 +393,79 @@ fn run_experiment(
         eprintln!("coload: error: {e}");
     }
     Ok(ExitCode::from(done.exit_code(strict, stop.load(Ordering::Relaxed))))
+}
+
+/// SIGINT, SIGTERM and SIGHUP set the returned flag (the runs stop after their current
+/// step); a second one of the same kind falls through to the default action (terminate).
+#[cfg(feature = "sim")]
+fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicUsize> {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, AtomicUsize};
+
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let stop = Arc::new(AtomicUsize::new(0));
+    let armed = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM, SIGHUP] {
+        let _ = signal_hook::flag::register_conditional_default(sig, armed.clone())
+            .and_then(|_| signal_hook::flag::register(sig, armed.clone()))
+            .and_then(|_| signal_hook::flag::register_usize(sig, stop.clone(), sig as usize));
+    }
+    stop
+}
+
+#[cfg(feature = "sim")]
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    study: &std::path::Path,
+    out: &std::path::Path,
+    jobs: Option<usize>,
+    shard: Option<&str>,
+    shard_count: Option<usize>,
+    resume: bool,
+    max_points: Option<usize>,
+    quiet: bool,
+) -> anyhow::Result<ExitCode> {
+    use std::io::IsTerminal;
+
+    use coload::study::{SweepEvent, SweepOptions, prepare, shard, sweep};
+
+    let shard = shard::parse(shard, shard_count, &|v| std::env::var(v).ok())?;
+    let prepared = prepare(study, out, max_points)?;
+    for note in &prepared.notes {
+        eprintln!("coload: note: {note}");
+    }
+    let stop = stop_flag();
+    let show = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+    let bar = indicatif::ProgressBar::hidden();
+    if show {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} points  {elapsed} (eta {eta})")
+                .expect("static template")
+                .progress_chars("=> "),
+        );
+    }
+    let b = bar.clone();
+    let on_event = Box::new(move |e: SweepEvent<'_>| match e {
+        SweepEvent::Start { to_run, .. } => {
+            b.set_length(to_run as u64);
+            b.set_message("sweep");
+        }
+        SweepEvent::Finished { point, status, .. } => {
+            if status != "completed" {
+                b.println(format!("point {} {}: {status}", point.index, point.id));
+            }
+            b.inc(1);
+        }
+    });
+    let jobs = jobs.unwrap_or(0);
+    let outcome = sweep(&prepared, SweepOptions { jobs, shard, resume, interrupt: Some(stop), on_event: Some(on_event) })?;
+    bar.finish_and_clear();
+    for e in &outcome.errors {
+        eprintln!("coload: point {} ({}): {}", e.index, e.id, e.message);
+    }
+    // REPORT: the lead wires `coload::report::study::...` (H5) here: the report of `out`
+    // after the sweep (every shard's points, or what is missing).
+    emit(&format!("{}\n", outcome.line()));
+    Ok(ExitCode::from(outcome.exit_code()))
 }
