@@ -93,7 +93,8 @@ pub fn label(node: &Node) -> String {
     }
 }
 
-/// `text` in `[a-z0-9.-]`: lowercased, every other character `-`, runs of `-` collapsed.
+/// `text` in `[a-z0-9.-]`: lowercased, every other character `-`, runs of `-` collapsed, no
+/// `-` at the end (a leading one stays: `-5`).
 pub fn sanitize(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars().flat_map(char::to_lowercase) {
@@ -102,7 +103,7 @@ pub fn sanitize(text: &str) -> String {
             out.push(c);
         }
     }
-    out.trim_matches('-').to_owned()
+    out.trim_end_matches('-').to_owned()
 }
 
 /// Whether two JSON values are the same setting: numbers by value (`300` and `300.0`), the

@@ -1,0 +1,9 @@
+//! Studies and `coload sweep` (issue 11 sections 2, 3, 6): expansion, errors, shards, and
+//! sweeps that give the same results whatever the jobs or sharding, and resume after a kill.
+
+mod common;
+mod errors;
+mod expand;
+mod resume;
+mod shard;
+mod sweep;
