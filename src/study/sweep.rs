@@ -3,10 +3,10 @@
 //! a point is seconds of MuJoCo, so the queue costs nothing, and the interrupt flag stops
 //! the workers between points without a thread pool's cancellation rules).
 //!
-//! Before any point runs: `study.json` is written (or checked: see [`super::folder`]),
-//! complete points are skipped, partial ones of this shard removed, generated scenes
-//! written, and every point to run is planned against its scene (reach, arm names, ...);
-//! all points that cannot run are reported together and nothing runs. Each point then runs
+//! Before any point runs: the folder is checked (see [`super::folder`]), complete points
+//! are skipped, partial ones of this shard removed, generated scenes written, and every
+//! point to run is planned against its scene (reach, arm names, ...); all points that cannot
+//! run are reported together and nothing runs. Then `study.json` is written. Each point then runs
 //! through [`run_in_folder`] into its partial folder, gets its `point.json`, and is renamed
 //! into `DIR/runs/<id>`. A diverged or failed point is a result like a completed one. An
 //! interrupt (the [`RunOptions::interrupt`] flag, set by Ctrl-C) stops every running point
@@ -149,7 +149,7 @@ fn write_scenes(s: &Prepared, pending: &[usize]) -> Result<(), StudyError> {
 /// generated, or points cannot be planned (all listed). Everything after that is in the
 /// outcome.
 pub fn sweep(s: &Prepared, opts: SweepOptions) -> Result<SweepOutcome, StudyError> {
-    let folder = StudyFolder::open(&s.out, s, opts.resume)?;
+    let folder = StudyFolder::check(&s.out, s, opts.resume)?;
     let jobs = if opts.jobs == 0 { std::thread::available_parallelism().map_or(1, usize::from) } else { opts.jobs };
     let shard = opts.shard;
     let mine: Vec<usize> = (0..s.points.len()).filter(|&i| shard.takes(i)).collect();
@@ -170,6 +170,7 @@ pub fn sweep(s: &Prepared, opts: SweepOptions) -> Result<SweepOutcome, StudyErro
         }
         free
     });
+    folder.create()?;
     write_scenes(s, &pending)?;
     // Plan every point to run before running any (the scene-dependent checks).
     let planned = parallel(&pending, jobs, &|| false, &|i| plan(s.experiments[i].clone(), Some(&folder.partial(&s.points[i].id))).err().map(|e| e.to_string()));
@@ -181,6 +182,7 @@ pub fn sweep(s: &Prepared, opts: SweepOptions) -> Result<SweepOutcome, StudyErro
     if !bad.is_empty() {
         return Err(StudyError::Points { file: s.spec.file.clone(), total: s.points.len(), errors: bad });
     }
+    folder.commit(s)?;
     let emit = |e: SweepEvent<'_>| {
         if let Some(f) = &opts.on_event {
             f(e);

@@ -84,6 +84,13 @@ fn a_per_arm_axis_missing_in_a_scene_names_the_point_and_nothing_runs() {
     assert!(e.contains("point 0 (ring-3_cap-a3-300-") && e.contains("grid.arms.a3.power_cap[0] (line 6)"), "{e}");
     assert!(e.contains("has no arm `a3`; its arms are"), "{e}");
     assert!(point_dirs(&out).is_empty(), "{:?}", point_dirs(&out));
-    // The scenes were generated once, where the overrides point.
+    // The scenes were generated once, where the overrides point; nothing else was written,
+    // so the fixed study sweeps into the same folder.
     assert!(out.join("scenes/ring-3.xml").is_file() && out.join("scenes/ring-4.xml").is_file());
+    assert!(!out.join("study.json").exists());
+    let fixed = study("ring_arm_fixed", "base: BASE\nbaseline: none\nset: {duration: 0.02, trajectory: {type: hold}}\nscene: {ring: [3, 4]}\ngrid:\n  arms.a2.power_cap: [300]\n");
+    sweep(&fixed, &out, &["--jobs", "2"], 0);
+    assert_eq!(point_dirs(&out).len(), 2);
+    let study = crate::common::study_json(&out);
+    assert_eq!(study["points"][1]["params"]["scene"], "ring:4");
 }

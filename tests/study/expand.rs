@@ -101,3 +101,17 @@ fn seed_and_generated_scene_axes() {
     assert!(s.experiments[4].spec.scene.ends_with("scenes/ring-4.xml"), "{}", s.experiments[4].spec.scene);
     assert!(s.points[4].id.starts_with("ring-4_dual_seed-6-"), "{}", s.points[4].id);
 }
+
+#[test]
+fn the_shipped_studies_expand_as_documented() {
+    let root = crate::common::root();
+    for (name, points, twins) in [("smoke", 6, 2), ("caps_vs_unconstrained", 24, 6)] {
+        let s = prepare(&root.join(format!("studies/{name}.yaml")), &fresh(&format!("shipped_{name}")), None).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.points.len(), points, "{name}");
+        assert_eq!(s.points.iter().filter(|p| p.added).count(), twins, "{name}");
+        // Every constrained point has its unconstrained twin.
+        for p in &s.points {
+            assert_eq!(p.baseline.is_none(), s.method(p.index) == "unconstrained", "{name}: {}", p.id);
+        }
+    }
+}
