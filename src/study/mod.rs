@@ -8,10 +8,10 @@
 //! - [`value`]: one axis value, as YAML (the override), JSON (`params`) and a label (the id);
 //! - [`expand`]: the points (grid x zip x seed x scene, then the baseline twins);
 //! - [`id`]: a point's stable id (readable name + 8 hex of the SHA-256 of its parameters);
-//! - [`prepare`]: the base experiment, every point's overrides checked up front, scenes;
+//! - [`prepare`](mod@prepare): the base experiment, every point's overrides checked up front, scenes;
 //! - [`folder`]: `DIR/study.json`, complete and partial points, the atomic rename;
 //! - [`shard`]: `--shard I/N` and `--shard auto` (Slurm, Kubernetes);
-//! - [`sweep`]: the worker threads over a shared queue.
+//! - [`sweep`](mod@sweep): the worker threads over a shared queue.
 
 pub mod expand;
 pub mod folder;

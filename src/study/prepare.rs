@@ -1,6 +1,6 @@
 //! A study made ready to sweep: the study file and its base experiment read, the points
 //! expanded, and every point's experiment built from its overrides and checked (the checks
-//! that need no scene; [`super::sweep`] plans the points it runs against their scenes before
+//! that need no scene; [`super::sweep`](mod@super::sweep) plans the points it runs against their scenes before
 //! it runs any). Each override names its place in the study (`studies/x.yaml:
 //! grid.arms.a1.power_cap[1] (line 4)`), so a bad value is reported at the point and line
 //! that gave it.

@@ -150,7 +150,8 @@ mod tests {
 
     #[test]
     fn labels_and_canonical_form() {
-        assert_eq!(label(&node("[0.1, -2]")), "0.1-2");
+        // The sign stays: `-2` and `2` read differently.
+        assert_eq!(label(&node("[0.1, -2]")), "0.1--2");
         assert_eq!(sanitize("Ring 8/A"), "ring-8-a");
         let v: Json = serde_json::json!({"b": 1, "a": [2, {"d": 3, "c": 4}]});
         assert_eq!(canonical(&v), r#"{"a":[2,{"c":4,"d":3}],"b":1}"#);
