@@ -11,4 +11,4 @@ set -euo pipefail
 : "${STUDY:?set STUDY to the study file}" "${OUT:?set OUT to the output folder}"
 COLOAD=${COLOAD:-coload}
 # shellcheck disable=SC2086 # EXTRA is a list of flags
-exec "$COLOAD" sweep "$STUDY" --out "$OUT" --shard auto --jobs "${SLURM_CPUS_PER_TASK:-1}" ${EXTRA:-}
+exec "$COLOAD" sweep "$STUDY" --out "$OUT" --shard auto --jobs "${SLURM_CPUS_PER_TASK:-1}" --no-report --quiet ${EXTRA:-}

@@ -53,8 +53,17 @@ pub fn render(dir: &Path, name: &str, caption: &str, size: (u32, u32), plot: &im
     let fail = |path: &Path, message: String| StudyError::Figure { path: path.to_owned(), message };
     let mut svg_text = String::new();
     draw_on(SVGBackend::with_string(&mut svg_text, size).into_drawing_area(), plot).map_err(|m| fail(&svg, m))?;
-    std::fs::write(&svg, &svg_text).map_err(|source| StudyError::Write { path: svg.clone(), source })?;
-    draw_on(GlyphBackend(BitMapBackend::new(&png, size)).into_drawing_area(), plot).map_err(|m| fail(&png, m))?;
+    super::write_atomic(&svg, svg_text.as_bytes())?;
+    // Drawn beside the file and renamed into place, like every file of the report.
+    // (ending in .png: plotters picks the image format by the extension).
+    let mut tmp = super::temp_beside(&png).into_os_string();
+    tmp.push(".png");
+    let tmp = PathBuf::from(tmp);
+    let drawn = draw_on(GlyphBackend(BitMapBackend::new(&tmp, size)).into_drawing_area(), plot).map_err(|m| fail(&png, m));
+    if let Err(e) = drawn.and_then(|()| std::fs::rename(&tmp, &png).map_err(|source| StudyError::Write { path: png.clone(), source })) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
     Ok(Figure { name: name.to_owned(), caption: caption.to_owned(), png, svg, svg_text })
 }
 

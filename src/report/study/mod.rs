@@ -49,8 +49,31 @@ pub struct ReportOutcome {
     pub problems: String,
 }
 
+/// A temporary name beside `path` (same folder, so the rename is atomic), unique to this
+/// process and call.
+pub(crate) fn temp_beside(path: &Path) -> PathBuf {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let n = NEXT.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".{name}.tmp-{}-{n}", std::process::id()))
+}
+
+/// Write `bytes` to `path` atomically: a reader (or a second report writing the same folder
+/// at the same time, e.g. two shards ending together) sees the old file or the new one,
+/// never a mixture.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StudyError> {
+    let tmp = temp_beside(path);
+    let fail = |source| StudyError::Write { path: path.to_owned(), source };
+    if let Err(e) = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(fail(e));
+    }
+    Ok(())
+}
+
 fn write(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), StudyError> {
-    std::fs::write(path, text).map_err(|source| StudyError::Write { path: path.to_owned(), source })?;
+    write_atomic(path, text.as_bytes())?;
     files.push(path.to_owned());
     Ok(())
 }
