@@ -27,7 +27,7 @@ use std::time::Duration;
 use coload::experiment::Experiment;
 use coload::sim::run::McapObserver;
 use coload::sim::run::{Observer, RunOptions, run};
-use coload::sim::run_setup::{RunPlan, plan};
+use coload::sim::run::{RunPlan, plan};
 use criterion::{Criterion, criterion_group, criterion_main};
 use mujoco_rs::prelude::*;
 

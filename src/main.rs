@@ -227,7 +227,7 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
     #[cfg(feature = "sim")]
-    coload::sim::mujoco_log::log_to_console_only();
+    coload::sim::log_to_console_only();
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,
@@ -458,10 +458,10 @@ fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicUsize> {
 fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     use std::io::IsTerminal;
 
-    use coload::study::{SweepEvent, SweepOptions, prepare, shard, sweep};
+    use coload::study::{SweepEvent, SweepOptions, parse_shard, prepare, sweep};
 
     let SweepArgs { study, out, jobs, shard, shard_count, resume, max_points, quiet, no_report } = args;
-    let shard = shard::parse(shard.as_deref(), *shard_count, &|v| std::env::var(v).ok())?;
+    let shard = parse_shard(shard.as_deref(), *shard_count, &|v| std::env::var(v).ok())?;
     let prepared = prepare(study, out, *max_points)?;
     for note in &prepared.notes {
         eprintln!("coload: note: {note}");

@@ -58,7 +58,7 @@
 //! # Files
 //! | file | what |
 //! |---|---|
-//! | `balanced/solve.rs` | [`balanced`], [`cap_scale`]: zero caps, infinite `s*`, the answer |
+//! | `balanced/solve.rs` | [`balanced`], `cap_scale_with`: zero caps, infinite `s*`, the answer |
 //! | `balanced/team.rs` | the recursion over sub-teams: regime test, regime (b), starting points |
 //! | `balanced/simplex.rs` | regime (a): Newton on the simplex |
 
@@ -66,5 +66,5 @@ mod simplex;
 mod solve;
 mod team;
 
-pub use solve::{balanced, cap_scale};
+pub use solve::balanced;
 pub(crate) use solve::{balanced_with, cap_scale_with, solve_with};

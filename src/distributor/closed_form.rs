@@ -84,18 +84,8 @@ where
     *y = acc;
 }
 
-/// The baseline `F_k = w_obj / N`, i.e. `f_k = w_obj / N + o_k`. Status `optimal`, no
-/// multipliers. Allocates the result; see [`equal_into`].
-pub fn equal<D: DimName>(r: &Reduced<D>, object_wrench: &[f64]) -> ReducedSolution<D>
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    let mut s = ReducedSolution::optimal(Vec::new());
-    equal_into(r, object_wrench, &mut s);
-    s
-}
-
-/// [`equal`] written into `out` (every field overwritten, buffers reused).
+/// The baseline `F_k = w_obj / N`, i.e. `f_k = w_obj / N + o_k`, written into `out` (every
+/// field overwritten, buffers reused). Status `optimal`, no multipliers.
 pub fn equal_into<D: DimName>(r: &Reduced<D>, object_wrench: &[f64], out: &mut ReducedSolution<D>)
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,

@@ -23,16 +23,8 @@ use nalgebra::{DMatrix, Matrix3, Matrix6};
 
 use super::problem::Problem;
 
-/// Internal wrench of every arm (m x N, column k = `F_k^int` at `O`, world frame); empty
-/// (m x 0) when `wrenches` does not have N columns. Allocates the result; see
-/// [`internal_wrenches_into`].
-pub fn internal_wrenches(problem: &Problem, wrenches: &DMatrix<f64>, rho: f64) -> DMatrix<f64> {
-    let mut out = DMatrix::zeros(0, 0);
-    internal_wrenches_into(problem, wrenches, rho, &mut out);
-    out
-}
-
-/// [`internal_wrenches`] written into `out`, which is reshaped (reallocated) only when its
+/// Internal wrench of every arm (m x N, column k = `F_k^int` at `O`, world frame; m x 0
+/// when `wrenches` does not have N columns) written into `out`, which is reshaped (reallocated) only when its
 /// shape is not already the result's. No other allocation: the per-arm `Y_k` are rebuilt on
 /// the stack where needed instead of stored.
 pub fn internal_wrenches_into(problem: &Problem, wrenches: &DMatrix<f64>, rho: f64, out: &mut DMatrix<f64>) {

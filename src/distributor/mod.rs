@@ -17,23 +17,23 @@
 //!
 //! Ellipsoids (1)-(20) and (28): `ellipsoid.rs`. Internal wrenches: `internal.rs`.
 
-pub mod balanced;
+pub(crate) mod balanced;
 pub(crate) mod cap_scale;
-pub mod closed_form;
-pub mod conic;
-pub mod dual;
+pub(crate) mod closed_form;
+pub(crate) mod conic;
+pub(crate) mod dual;
 pub mod ellipsoid;
-pub mod error;
-pub mod internal;
-pub mod limits;
-pub mod paper_active_set;
-pub mod problem;
+pub(crate) mod error;
+pub(crate) mod internal;
+pub(crate) mod limits;
+pub(crate) mod paper_active_set;
+pub(crate) mod problem;
 pub mod random;
-pub mod reduced;
-pub mod solution;
+pub(crate) mod reduced;
+pub(crate) mod solution;
 pub mod spec;
-pub mod spd;
-pub mod status;
+pub(crate) mod spd;
+pub(crate) mod status;
 mod workspace;
 
 use std::cell::RefCell;
@@ -45,9 +45,13 @@ use workspace::{Scratch, TaskDim, Workspace};
 pub use ellipsoid::{Ellipsoid, EllipsoidError, EllipsoidReport, ellipsoids, ellipsoids_with_limit};
 pub use error::{InputError, MAX_MAGNITUDE};
 pub use problem::{Arm, Problem};
-pub use reduced::Reduced;
-pub use solution::{Active, Distribution, Multipliers, ReducedSolution};
+pub use reduced::{Reduced, SingularArm};
+pub use solution::{ACTIVE_TOL, Active, Distribution, Multipliers, ReducedSolution};
 pub use status::{Method, Settings, Status};
+pub use balanced::balanced;
+pub use conic::{cap_scale_socp, socp};
+pub use limits::{DENSE_MAX_ARMS, MAX_ARMS, MAX_JOINTS, MAX_WEIGHT_SPREAD};
+pub use paper_active_set::paper;
 
 /// Solve `problem` with `method`.
 ///

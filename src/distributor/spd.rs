@@ -69,6 +69,7 @@ fn ldl<D: DimName>(a: &[f64], t: &mut [f64], u: &mut [f64], dinv: &mut [f64]) ->
     (min > 0.0) & (sum < f64::INFINITY)
 }
 
+#[cfg(test)]
 /// Cholesky factor `L` (lower triangular, `A = L L^T`) of a symmetric positive definite `A`;
 /// `None` when a pivot is not positive and finite. Reads only the lower triangle of `A`.
 #[inline]
@@ -118,6 +119,7 @@ where
     ok
 }
 
+#[cfg(test)]
 /// `A^-1 = L^-T L^-1` from the Cholesky factor `L`.
 #[inline]
 pub fn inverse_from_cholesky<D: DimName>(l: &OMatrix<f64, D, D>) -> OMatrix<f64, D, D>
@@ -198,6 +200,7 @@ pub(crate) fn frobenius2_sym<D: DimName>(a: &[f64]) -> f64 {
     diag + 2.0 * off.iter().sum::<f64>()
 }
 
+#[cfg(test)]
 /// Solve `A x = b` with the Cholesky factor `L` of `A`.
 #[inline]
 pub fn solve<D: DimName>(l: &OMatrix<f64, D, D>, b: &OVector<f64, D>) -> OVector<f64, D>

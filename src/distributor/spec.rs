@@ -8,7 +8,7 @@
 //!  "settings": {"max_condition": 1e6, ...}}
 //! ```
 //! `name`, `power_cap`, `torque_limit`, `weight`, `grasp_point` and `settings` are optional.
-//! Unknown keys are errors. Units and frames as in [`super::problem`].
+//! Unknown keys are errors. Units and frames as in `super::problem`.
 
 use std::path::{Path, PathBuf};
 

@@ -7,13 +7,22 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use super::locate::Position;
 use super::overrides::Override;
 use super::spec::{ArmSettings, ExperimentSpec, Feedback, Gains};
 use super::trajectory::TrajectorySpec;
 use crate::distributor::Distributor;
 use crate::yaml_guard::de::{DeError, DeErrorKind};
 use crate::yaml_guard::{self, Mark, Node, Value};
+
+
+/// A 1-based position in the experiment file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Position {
+    /// Line, from 1.
+    pub line: usize,
+    /// Column, from 1.
+    pub column: usize,
+}
 
 /// Why an experiment cannot run. Every variant names the file; all but `Io` and `Override`
 /// the position.

@@ -4,23 +4,22 @@
 //! Nothing here calls MuJoCo; `sim/run.rs` executes an experiment.
 //!
 //! - [`spec`]: the YAML schema (every key documented in `experiments/README.md`).
-//! - [`load`]: reading a file and the checks that need no scene; errors with line and column.
-//! - [`locate`]: line and column of a key path in a block-style text.
-//! - [`overrides`]: values given outside the file (`--duration`, `--method`), applied to the
+//! - `load`: reading a file and the checks that need no scene; errors with line and column.
+//! - `overrides`: values given outside the file (`--duration`, `--method`), applied to the
 //!   YAML tree before the typed parse, errors naming them.
 //! - [`trajectory`]: object reference trajectories (hold, waypoints, random waypoints,
 //!   circle, Lissajous), analytic pose, twist, acceleration.
-//! - [`draws`]: the seeded, portable random numbers of `seed`.
+//! - `draws`: the seeded, portable random numbers of `seed`.
 //! - [`perturb`]: `object.perturb`, a payload belief drawn from `seed`.
 
-pub mod draws;
-pub mod load;
-pub mod locate;
-pub mod overrides;
-pub mod perturb;
+pub(crate) mod draws;
+pub(crate) mod load;
+pub(crate) mod overrides;
+pub(crate) mod perturb;
 mod shape;
 pub mod spec;
 pub mod trajectory;
 
-pub use load::{Experiment, ExperimentError};
+pub use load::{Experiment, ExperimentError, Position};
 pub use overrides::{Override, Overrides};
+pub use perturb::{MAX_INERTIA_DRAWS, Payload, PerturbError, PerturbSpec, perturb};

@@ -34,7 +34,7 @@ pub trait Deferred: Send {
     /// Encode into `out` (cleared first).
     ///
     /// # Errors
-    /// [`JsonProblem`] naming the field (a non-finite number) or the encoder's error.
+    /// `JsonProblem` naming the field (a non-finite number) or the encoder's error.
     fn encode_into(self: Box<Self>, out: &mut Vec<u8>) -> Result<(), JsonProblem>;
 }
 

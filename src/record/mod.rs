@@ -1,14 +1,14 @@
 //! Recording runs to MCAP files for Foxglove (no MuJoCo calls here).
 //!
-//! - [`writer`]: [`Recorder`] writes `DIR/run.mcap`: JSON channels with JSON Schemas and
+//! - `writer`: [`Recorder`] writes `DIR/run.mcap`: JSON channels with JSON Schemas and
 //!   official Foxglove (protobuf) channels, metadata, summary and indexes. Log time = publish
 //!   time = simulation time in ns; messages in time order; JSON numbers always finite.
 //! - [`foxglove`]: builders of Foxglove messages (frame transforms, body geometry, ellipsoids,
 //!   force arrows); the one place that maps MuJoCo `[w, x, y, z]` quaternions to Foxglove's
 //!   `{x, y, z, w}`.
-//! - [`background`]: a writer thread for a [`Recorder`] (the producer encodes, the thread
+//! - `background`: a writer thread for a [`Recorder`] (the producer encodes, the thread
 //!   compresses and writes).
-//! - [`schema_check`]: whether Foxglove's JSON Schema parser accepts a schema (every JSON
+//! - `schema_check`: whether Foxglove's JSON Schema parser accepts a schema (every JSON
 //!   channel's schema is checked when the channel is added).
 //! - [`layout`]: the Foxglove layout of a run, one power-vs-cap plot series per arm.
 //! - [`inspect()`]: what a recording holds and whether it was finished.
@@ -43,24 +43,26 @@
 //! # Ok::<(), coload::record::RecordError>(())
 //! ```
 
-pub mod background;
-pub mod error;
+pub(crate) mod background;
+pub(crate) mod error;
 mod finite;
 pub mod foxglove;
-pub mod inspect;
-pub mod layout;
-pub mod recover;
+pub(crate) mod inspect;
+pub(crate) mod layout;
+pub(crate) mod recover;
 mod scan;
-pub mod schema_check;
-pub mod verify;
-pub mod writer;
+pub(crate) mod schema_check;
+pub(crate) mod verify;
+pub(crate) mod writer;
 
 pub use error::RecordError;
+pub use background::{BATCH, Background, Build, DEFAULT_QUEUE, Deferred, Json, Proto};
+pub use layout::{PLOT_TITLES, layout, layout_text};
 pub use inspect::{ChannelSummary, Inspection, TimeRange, Unfinished, inspect, recovered_name};
 pub use recover::{RecoveryReport, recover, refuse_same_file};
 pub use scan::{Dropped, StopReason};
 pub use schema_check::{SchemaProblem, foxglove_schema_problems};
 pub use verify::{Verification, verify};
 pub use writer::{
-    ChannelId, Compression, DEFAULT_CHUNK_SIZE, RecordOptions, RecordStats, Recorder,
+    ChannelId, Compression, DEFAULT_CHUNK_SIZE, RecordOptions, RecordStats, Recorder, encode_json,
 };

@@ -1,11 +1,12 @@
 //! Reports for people: plain-text tables (and, later, comparison plots), and the summary of a
 //! run (what `summary.json` holds; the run's accumulators that fill it are `sim/run/tally.rs`).
 
-pub mod distribution;
+pub(crate) mod distribution;
 pub mod scaling;
 pub mod study;
 pub mod summary;
-pub mod table;
-pub mod warnings;
+pub(crate) mod table;
+pub(crate) mod warnings;
 
 pub use distribution::distribution_table;
+pub use warnings::{Warning, WarningKind};

@@ -35,6 +35,7 @@ impl Column {
     }
 
     /// The same column after `gap` instead of one space (the first column has no gap).
+    #[cfg_attr(not(feature = "sim"), allow(dead_code))] // used by validate's tables
     pub const fn after(self, gap: &'static str) -> Column {
         Column { gap, ..self }
     }

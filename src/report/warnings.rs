@@ -38,6 +38,7 @@ pub struct Warning {
 }
 
 /// Settle time (s) below which a run is warned: ten time constants of the stiffest weld.
+#[cfg_attr(not(feature = "sim"), allow(dead_code))] // used by the run's tally
 pub fn short_settle_limit(weld_time_constant_s: f64) -> f64 {
     10.0 * weld_time_constant_s
 }

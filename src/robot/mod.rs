@@ -6,27 +6,29 @@
 //! `[force; moment]`, world frame, SI units; quaternions are MuJoCo's `(w, x, y, z)`.
 //!
 //! - [`math`]: poses, SO(3) exp/log, the SE(3) pose error.
-//! - [`model`]: the arm (a serial chain of rigid links with hinge/slide joints) and its
+//! - `model`: the arm (a serial chain of rigid links with hinge/slide joints) and its
 //!   per-evaluation workspace [`model::ArmState`].
-//! - [`kinematics`]: forward kinematics, point Jacobians, `Jdot qdot`.
-//! - [`dynamics`]: RNEA inverse dynamics and the CRBA mass matrix.
-//! - [`object`]: the held rigid object and its Newton-Euler wrench.
-//! - [`ik`]: damped least-squares inverse kinematics.
+//! - `kinematics`: forward kinematics, point Jacobians, `Jdot qdot`.
+//! - `dynamics`: RNEA inverse dynamics and the CRBA mass matrix.
+//! - `object`: the held rigid object and its Newton-Euler wrench.
+//! - `ik`: damped least-squares inverse kinematics.
 //! - [`closed_chain`]: each arm's `q, qdot, qddot` from the object's motion and the grasps.
 //! - [`control`]: the control law: object-level SE(3) feedback and each arm's joint
 //!   acceleration (null-space damping for redundant arms).
 
-pub mod closed_chain;
+pub(crate) mod closed_chain;
 pub mod control;
-pub mod dynamics;
-pub mod error;
-pub mod ik;
-pub mod kinematics;
+pub(crate) mod dynamics;
+pub(crate) mod error;
+pub(crate) mod ik;
+pub(crate) mod kinematics;
 pub mod math;
-pub mod model;
-pub mod object;
+pub(crate) mod model;
+pub(crate) mod object;
 
 pub use error::RobotError;
+pub use closed_chain::{ArmMotion, ClosedChainOptions, arm_motion, closed_chain};
+pub use ik::{IkOptions, IkSolution};
 pub use math::Pose;
 pub use model::{Arm, ArmState, Joint, JointKind, Link, TaskSpace};
-pub use object::{ObjectKind, RigidMotion, RigidObject};
+pub use object::{ObjectKind, PlanarMotion, RigidMotion, RigidObject};

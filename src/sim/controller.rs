@@ -112,11 +112,6 @@ impl Controller {
         Controller { choice, native, states, arms, object_wrench: DVector::zeros(m), null_damping, problem: None }
     }
 
-    /// The native model in use.
-    pub fn native(&self) -> &NativeScene {
-        &self.native
-    }
-
     /// Compute every arm's terms and `w_obj` at the state `(qpos, qvel)` for the commanded
     /// object acceleration `accel` (world, at `O`), then set this step's distribution problem
     /// ([`Controller::problem`]); `pose`/`twist` are the object's measured ones. With the

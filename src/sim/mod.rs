@@ -4,9 +4,9 @@
 //! with the angular part in the body frame, quaternions `(w, x, y, z)`) are converted to ours
 //! (`[linear; angular]`, world frame at the object reference point) in `bridge.rs` only.
 
-pub mod bridge;
-pub mod controller;
-pub mod mujoco_log;
+pub(crate) mod bridge;
+pub(crate) mod controller;
+pub(crate) mod mujoco_log;
 pub mod native;
 pub mod oracle;
 pub mod reach;
@@ -16,5 +16,5 @@ pub mod scene_gen;
 pub mod validate;
 pub mod version;
 
-/// The run plan (`sim::run::plan`), under its earlier path.
-pub use run::plan as run_setup;
+pub use mujoco_log::log_to_console_only;
+

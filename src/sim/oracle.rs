@@ -211,7 +211,7 @@ fn qpos_joint(model: &MjModel, i: usize) -> usize {
 
 /// The wrench `F_k` (m-vector, world frame at `O`, `[force; moment]`) that each weld `a{k}_weld`
 /// transmits to the object in `data`, from the weld's 6 `efc_force` rows and the body poses
-/// (`xpos`, `xquat`) of the same pipeline pass (see [`bridge::weld_rows_to_object_wrench`]).
+/// (`xpos`, `xquat`) of the same pipeline pass (see `bridge::weld_rows_to_object_wrench`).
 ///
 /// `data` must belong to `scene`'s model (equality enabled) and have run `mj_forward` or
 /// `mj_step`. A weld that is inactive (`eq_active` false or equality disabled) transmits zero.

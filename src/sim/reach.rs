@@ -8,7 +8,7 @@
 //! arm k's grasp frame must sit at `T_O G_k`, with `G_k` the grasp frame in the object frame at
 //! keyframe `grasp` (native forward kinematics of the keyframe's joint angles). For each arm,
 //! in scene order, the inverse kinematics of that pose (the Levenberg-Marquardt of
-//! [`crate::robot::ik`] on the lean kinematics of `reach/chain.rs`; all six rows or `[x, z, ry]`
+//! `crate::robot::ik` on the lean kinematics of `reach/chain.rs`; all six rows or `[x, z, ry]`
 //! for planar scenes; joint limits not enforced) is warm-started from the previous samples'
 //! solutions extrapolated linearly (the first from the keyframe's joint angles), and the sample
 //! fails when

@@ -1,10 +1,10 @@
 //! `coload run`: MuJoCo steps the scene while the distributor supplies every joint torque.
 //!
 //! Each step (`mj_step1`, the controller, `mj_step2`):
-//! 1. read the state: `qpos`, `qvel`, the object's pose and twist ([`super::controller::object_state`]);
+//! 1. read the state: `qpos`, `qvel`, the object's pose and twist (`super::controller::object_state`);
 //! 2. the desired motion from the trajectory, and the commanded object acceleration from the
 //!    SE(3) feedback (`robot::control`);
-//! 3. each arm's `qddot_k`, `J_k`, `C_k` and `w_obj` from the chosen model ([`Controller`]);
+//! 3. each arm's `qddot_k`, `J_k`, `C_k` and `w_obj` from the chosen model (`Controller`);
 //! 4. the distributor (the experiment's method); infeasible caps follow `on_infeasible`
 //!    (`balanced`: apply the balanced distribution the distributor returns and count the step;
 //!    `stop`: end with status `failed`);
@@ -32,19 +32,19 @@ mod actuate;
 mod finish;
 mod folder;
 mod measure;
-pub mod output;
-pub mod plan;
+pub(crate) mod output;
+pub(crate) mod plan;
 mod record;
 mod schedule;
 pub mod schemas;
-pub mod series;
+pub(crate) mod series;
 mod step;
 mod tally;
 
 pub use folder::{FolderRun, FolderRunError, run_in_folder};
 pub use record::{McapObserver, time_ns};
 pub use schedule::{Due, SCENE_RESEND_S, Schedule, StreamClock, Streams};
-pub use series::SeriesObserver;
+pub use series::{SERIES_FILE, SeriesError, SeriesObserver, header as series_header};
 
 pub use finish::is_disk_full;
 
@@ -58,7 +58,8 @@ use nalgebra::Vector6;
 
 use super::controller::Controller;
 use super::oracle::Oracle;
-pub use plan::{RunPlan, SetupError, plan};
+pub use output::{LOCK_FILE, OutputDir, OutputError, write_atomic};
+pub use plan::{ArmPlan, Drive, MAX_SETTLE_STEPS, MAX_STEPS, RunPlan, SetupError, plan};
 use crate::distributor::{Distribution, Distributor, Problem};
 use crate::report::summary::{RunStatus, RunSummary};
 use crate::robot::{Pose, RigidMotion};

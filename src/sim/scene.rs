@@ -19,8 +19,9 @@ use mujoco_rs::wrappers::mj_model::traits::ModelType;
 use super::bridge::{self, TaskSpace};
 
 mod keyframe;
-pub mod size;
+pub(crate) mod size;
 pub use keyframe::{WELD_TOLERANCE_M, WELD_TOLERANCE_ROT, condition_number};
+pub use size::{MAX_BODIES, compiled_sha256};
 
 /// Default limit on the condition number of an arm's task Jacobian at the `grasp` keyframe
 /// (columns mix m/rad and rad/rad, so the number depends on the unit of length: SI here).
@@ -314,7 +315,7 @@ impl Scene {
     }
 
     /// Each weld's residual `(position m, orientation)` in `data` (after `mj_kinematics`), as
-    /// MuJoCo measures it (see [`bridge::weld_residual`]).
+    /// MuJoCo measures it (see `bridge::weld_residual`).
     pub fn weld_residuals<M: ModelType>(&self, data: &MjData<M>) -> Vec<(f64, f64)> {
         let (xpos, xquat) = (data.xpos(), data.xquat());
         let ob = self.layout.object.body;

@@ -21,7 +21,7 @@
 //! which any arm's inverse kinematics fails (or the arm is singular) is skipped and counted.
 //!
 //! **Compared quantities** (native vs MuJoCo at the same `qpos`, `qvel`, `qacc`; MuJoCo's
-//! free-joint angular parts in the body frame via [`super::bridge`]); all world frame, at `O`:
+//! free-joint angular parts in the body frame via `super::bridge`); all world frame, at `O`:
 //! - `jacobian`: `J_k` (m x n_k) of the end-effector point at `O` (`mj_jac`);
 //! - `jdot_qdot`: `Jdot_k qdot_k` (m; m/s^2, rad/s^2; `mj_jacDot` times `qvel`);
 //! - `bias`: `C_k = M_k qddot_k + c_k` (n_k; N m or N) with armature and damping
@@ -37,7 +37,7 @@
 //! infinite error.
 //!
 //! **Weld residual** (consistency of the sampled states): MuJoCo's own measure of each weld at
-//! the sampled `qpos` ([`super::bridge::weld_residual`]: the distance (m) between the weld
+//! the sampled `qpos` (`super::bridge::weld_residual`: the distance (m) between the weld
 //! points of `a{k}_l{n}` and `object`, and `|Im(q_obj^-1 q_link relpose)|`, the sine of half the
 //! orientation error), maximum over samples and arms.
 //!

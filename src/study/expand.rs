@@ -17,7 +17,7 @@ use crate::yaml_guard::Node;
 pub struct Point {
     /// Place in the study (0-based).
     pub index: usize,
-    /// `<name>-<hash>` (see [`super::id`]).
+    /// `<name>-<hash>` (see `super::id`).
     pub id: String,
     /// The readable part of the id.
     pub name: String,

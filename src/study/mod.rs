@@ -3,32 +3,34 @@
 //! `studies/README.md`; the output folder in `/work/notes/s5/contract_study.md` (the report reads it).
 //!
 //! Stages, one file each:
-//! - [`spec`]: the study file, parsed through [`crate::yaml_guard`] (every error with line
+//! - `spec`: the study file, parsed through [`crate::yaml_guard`] (every error with line
 //!   and column; unknown keys refused with the valid ones);
-//! - [`value`]: one axis value, as YAML (the override), JSON (`params`) and a label (the id);
-//! - [`expand`]: the points (grid x zip x seed x scene, then the baseline twins);
-//! - [`id`]: a point's stable id (readable name + 8 hex of the SHA-256 of its parameters);
-//! - [`prepare`](mod@prepare): the base experiment, every point's overrides checked up front, scenes;
-//! - [`folder`]: `DIR/study.json`, complete and partial points, the atomic rename;
-//! - [`shard`]: `--shard I/N` and `--shard auto` (Slurm, Kubernetes);
-//! - [`sweep`](mod@sweep): the worker threads over a shared queue.
+//! - `value`: one axis value, as YAML (the override), JSON (`params`) and a label (the id);
+//! - `expand`: the points (grid x zip x seed x scene, then the baseline twins);
+//! - `id`: a point's stable id (readable name + 8 hex of the SHA-256 of its parameters);
+//! - `prepare`: the base experiment, every point's overrides checked up front, scenes;
+//! - `folder`: `DIR/study.json`, complete and partial points, the atomic rename;
+//! - `shard`: `--shard I/N` and `--shard auto` (Slurm, Kubernetes);
+//! - `sweep`: the worker threads over a shared queue.
 
-pub mod expand;
-pub mod folder;
-pub mod id;
-pub mod prepare;
-pub mod shard;
-pub mod spec;
-pub mod sweep;
-pub mod value;
+pub(crate) mod expand;
+pub(crate) mod folder;
+pub(crate) mod id;
+pub(crate) mod prepare;
+pub(crate) mod shard;
+pub(crate) mod spec;
+pub(crate) mod sweep;
+pub(crate) mod value;
 
 use std::path::PathBuf;
 
-pub use expand::Point;
+pub use expand::{Expansion, Point};
 pub use prepare::{Prepared, prepare};
-pub use shard::{Shard, ShardError};
+pub use id::{params_hash, params_json, point_id};
+pub use shard::{Shard, ShardError, parse as parse_shard};
 pub use spec::{StudySpec, DEFAULT_MAX_POINTS};
-pub use sweep::{Counts, SweepEvent, SweepOptions, SweepOutcome, sweep};
+pub use sweep::{Counts, OnEvent, SweepEvent, SweepOptions, SweepOutcome, sweep};
+pub use value::{AxisValue, ValueKind};
 
 /// One point that cannot run, found before anything ran.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -48,7 +48,7 @@ pub struct SweepOptions {
     pub jobs: usize,
     /// The shard to run.
     pub shard: Shard,
-    /// Demand that the folder already holds this study (see [`StudyFolder::check`]).
+    /// Demand that the folder already holds this study (see `StudyFolder::check`).
     pub resume: bool,
     /// Set to a signal number to stop (see [`RunOptions::interrupt`]).
     pub interrupt: Option<Arc<AtomicUsize>>,

@@ -13,9 +13,9 @@
 //! - a syntax error gets a hint when a tab indents a line (YAML forbids tabs in indentation).
 //!
 //! [`parse`] returns the document as a [`Node`] tree that keeps every node's position, for
-//! typed parsing with field paths ([`de`]). [`check`] is the pre-check alone.
+//! typed parsing with field paths (`de`). [`check`] is the pre-check alone.
 
-pub mod de;
+pub(crate) mod de;
 mod tree;
 
 use std::collections::HashMap;
@@ -24,6 +24,7 @@ use thiserror::Error;
 use yaml_rust2::parser::{Event, Parser};
 use yaml_rust2::scanner::Marker;
 
+pub use de::{DeError, DeErrorKind, from_node};
 pub use tree::{Mark, Node, Scalar, Value};
 
 /// Deepest nesting of mappings and sequences accepted (the shipped files use at most 6).

@@ -4,7 +4,7 @@
 
 use crate::common;
 
-use coload::distributor::limits::{DENSE_MAX_ARMS, MAX_ARMS, MAX_JOINTS};
+use coload::distributor::{DENSE_MAX_ARMS, MAX_ARMS, MAX_JOINTS};
 use coload::distributor::{Arm, InputError, MAX_MAGNITUDE, Method, Problem, Settings, Status, distribute};
 use nalgebra::{DMatrix, DVector};
 

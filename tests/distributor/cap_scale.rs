@@ -1,13 +1,13 @@
 //! `s*` whatever the method (issue 9, section 4): every method reports it on a capped
 //! problem, from the linear-in-N path of `src/distributor/cap_scale.rs` (uncapped arms, zero
 //! caps, redundant and weighted arms, `alpha = 0` included). Oracles: the dense N x N
-//! balanced solve (`balanced::balanced`, an independent algorithm) and Clarabel's SOCP
-//! `min t s.t. sum f = alpha, f_k^T A_k f_k + r_k <= t P_k,max` (`conic::cap_scale_socp`);
+//! balanced solve (`balanced`, an independent algorithm) and Clarabel's SOCP
+//! `min t s.t. sum f = alpha, f_k^T A_k f_k + r_k <= t P_k,max` (`cap_scale_socp`);
 //! a bracket check on the returned distribution.
 
 use crate::common;
 
-use coload::distributor::{Arm, Method, Problem, Reduced, Settings, balanced, conic, distribute};
+use coload::distributor::{Arm, Method, Problem, Reduced, Settings, balanced, cap_scale_socp, distribute};
 use common::{solve, well_conditioned_jacobian};
 use nalgebra::{DVector, U3, U6};
 use rand::{RngExt, SeedableRng};
@@ -77,10 +77,10 @@ fn every_method_reports_the_balanced_s_star_on_every_kind_of_team() {
                 let p = team(1000 * ki as u64 + seed, kind, m, n, frac);
                 let (oracle, socp) = if m == 6 {
                     let r = Reduced::<U6>::new(&p, 1e8).unwrap();
-                    (balanced::balanced(&r, &s).cap_scale_needed, conic::cap_scale_socp(&r, &s).map(|x| x.0))
+                    (balanced(&r, &s).cap_scale_needed, cap_scale_socp(&r, &s).map(|x| x.0))
                 } else {
                     let r = Reduced::<U3>::new(&p, 1e8).unwrap();
-                    (balanced::balanced(&r, &s).cap_scale_needed, conic::cap_scale_socp(&r, &s).map(|x| x.0))
+                    (balanced(&r, &s).cap_scale_needed, cap_scale_socp(&r, &s).map(|x| x.0))
                 };
                 for method in Method::ALL.into_iter().filter(|&x| x != Method::Paper || n <= 7) {
                     let d = distribute(&p, method, &s).unwrap();
@@ -128,7 +128,7 @@ fn exact_cases() {
     assert!(rho > 0.0);
     let got = distribute(&q, Method::Equal, &s).unwrap().cap_scale_needed.unwrap();
     assert!(rel(got, rho) <= 1e-14, "{got} vs {rho}");
-    assert!(rel(got, balanced::balanced(&r, &s).cap_scale_needed.unwrap()) <= 1e-12);
+    assert!(rel(got, balanced(&r, &s).cap_scale_needed.unwrap()) <= 1e-12);
 }
 
 /// `report_cap_scale: false` skips s* for the methods that do not compute it anyway.

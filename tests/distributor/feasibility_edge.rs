@@ -15,7 +15,7 @@ fn with_s_star(seed: u64, n: usize, target: f64) -> Problem {
     let free = common::solve(&p, Method::Unconstrained);
     let arms: Vec<_> = p.arms().iter().enumerate().map(|(k, a)| a.clone().with_power_cap(free.powers[k] * (0.3 + 0.2 * k as f64))).collect();
     let q = Problem::new(p.object_wrench().clone(), arms).unwrap();
-    let s0 = balanced::balanced(&Reduced::<U6>::new(&q, 1e8).unwrap(), &Settings::default()).cap_scale_needed.unwrap();
+    let s0 = balanced(&Reduced::<U6>::new(&q, 1e8).unwrap(), &Settings::default()).cap_scale_needed.unwrap();
     let arms: Vec<_> = q.arms().iter().map(|a| a.clone().with_power_cap(a.power_cap.unwrap() * s0 / target)).collect();
     Problem::new(q.object_wrench().clone(), arms).unwrap()
 }

@@ -19,7 +19,7 @@ mod problems;
 mod random;
 
 use coload::distributor::{
-    Distribution, Method, Problem, Reduced, Settings, Status, distribute, paper_active_set,
+    Distribution, Method, Problem, Reduced, Settings, Status, distribute,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -42,7 +42,7 @@ fn paper_raw(p: &Problem) -> (Status, usize, Vec<String>) {
         nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<D, D> + nalgebra::allocator::Allocator<D>,
     {
         let r = Reduced::<D>::new(p, 1e6).expect("well-conditioned test arms");
-        let s = paper_active_set::paper(&r, &Settings::default());
+        let s = coload::distributor::paper(&r, &Settings::default());
         (s.status, s.f.len(), s.notes)
     }
     use nalgebra::{U1, U2, U3, U4, U5, U6};

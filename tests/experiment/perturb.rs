@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use coload::experiment::Experiment;
-use coload::experiment::perturb::{MAX_INERTIA_DRAWS, Payload, PerturbError, PerturbSpec, perturb};
+use coload::experiment::{MAX_INERTIA_DRAWS, Payload, PerturbError, PerturbSpec, perturb};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 /// A box-like payload with a tilted principal frame and an off-centre centre of mass.

@@ -151,7 +151,7 @@ fn overrides_apply_in_order_and_the_summary_records_them() {
 
 #[test]
 fn the_seeded_belief_and_waypoints_reach_the_run_and_the_summary() {
-    use coload::experiment::perturb::{Payload, PerturbSpec, perturb};
+    use coload::experiment::{Payload, PerturbSpec, perturb};
     use nalgebra::{Matrix3, Vector3};
     let args = [
         "--duration", "0.05",

@@ -3,8 +3,8 @@
 
 use std::collections::BTreeMap;
 
-use coload::record::background::{Background, DEFAULT_QUEUE};
-use coload::record::writer::encode_json;
+use coload::record::{Background, DEFAULT_QUEUE};
+use coload::record::encode_json;
 use coload::record::{RecordError, RecordOptions, Recorder};
 
 #[derive(serde::Serialize)]
@@ -94,7 +94,7 @@ fn the_threads_errors_reach_the_producer() {
 
 #[test]
 fn values_encoded_by_the_thread_give_the_same_file_and_refuse_nan() {
-    use coload::record::background::Json;
+    use coload::record::Json;
     let d = dir("deferred");
     let opts = RecordOptions { chunk_size: 8 * 1024, ..RecordOptions::default() };
     let mut direct = Recorder::create(d.join("direct.mcap"), opts.clone()).unwrap();

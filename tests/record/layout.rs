@@ -2,7 +2,7 @@
 //! panels and titles whatever the arm count, and the shipped demo layout
 //! (`foxglove/layout.json`) is exactly the generator's output for `a0`..`a2`.
 
-use coload::record::layout::{PLOT_TITLES, layout, layout_text};
+use coload::record::{PLOT_TITLES, layout, layout_text};
 use serde_json::Value;
 
 fn names(n: usize) -> Vec<String> {

@@ -11,7 +11,7 @@ use serde_json::{Value, json};
 use sha2::{Digest, Sha256};
 
 use coload::experiment::Experiment;
-use coload::experiment::overrides::{Override, Overrides};
+use coload::experiment::{Override, Overrides};
 use coload::sim::run::{RunOptions, plan, run_in_folder};
 
 /// The checkout.

@@ -13,7 +13,7 @@ fn series_has_a_row_per_tick_and_agrees_with_the_summary() {
     let files: Vec<&str> = s["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();
     assert!(files.contains(&"series.csv") && files.contains(&"summary.json") && !files.contains(&"run.mcap"), "{files:?}");
     let (head, rows) = read_csv(&run.join("series.csv"));
-    assert_eq!(head.join(","), coload::sim::run::series::header(&["a0", "a1", "a2"]));
+    assert_eq!(head.join(","), coload::sim::run::series_header(&["a0", "a1", "a2"]));
     let steps = s["steps"].as_u64().unwrap() as usize;
     assert_eq!(rows.len(), steps, "rate_hz 1000 with a 1 ms step: a row every step");
     let dt = s["timestep_s"].as_f64().unwrap();
@@ -52,7 +52,7 @@ fn series_is_off_by_default() {
     let exp = coload::experiment::Experiment::load(&root().join("experiments/tri_arm_capped.yaml")).unwrap();
     assert!(!exp.spec.record.series);
     let exp = exp
-        .with_overrides(&coload::experiment::overrides::Overrides { duration: Some(0.01), method: None, set: Vec::new() })
+        .with_overrides(&coload::experiment::Overrides { duration: Some(0.01), method: None, set: Vec::new() })
         .unwrap();
     let plan = coload::sim::run::plan(exp, Some(&dir)).unwrap();
     let done = coload::sim::run::run_in_folder(&plan, coload::sim::run::RunOptions::default()).unwrap();

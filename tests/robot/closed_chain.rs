@@ -11,10 +11,10 @@
 
 use crate::common as robot_common;
 
-use coload::robot::closed_chain::{ClosedChainOptions, arm_motion, closed_chain};
-use coload::robot::ik::IkOptions;
+use coload::robot::{ClosedChainOptions, arm_motion, closed_chain};
+use coload::robot::IkOptions;
 use coload::robot::math::{Pose, so3_exp, so3_log};
-use coload::robot::object::PlanarMotion;
+use coload::robot::PlanarMotion;
 use coload::robot::{Arm, ArmState, ObjectKind, RigidMotion, RobotError, TaskSpace};
 use coload::sim::native::{build_object, build_scene, scene_arm};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};

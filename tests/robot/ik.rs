@@ -6,7 +6,7 @@
 
 use crate::common as robot_common;
 
-use coload::robot::ik::IkOptions;
+use coload::robot::IkOptions;
 use coload::robot::math::{Pose, pose_error};
 use coload::robot::{Arm, RobotError, TaskSpace};
 use coload::sim::native::{build_scene, scene_arm};

@@ -101,7 +101,7 @@ fn bad_object_input_is_an_error() {
 #[cfg(feature = "sim")]
 mod against_mujoco {
     use super::*;
-    use coload::robot::object::PlanarMotion;
+    use coload::robot::PlanarMotion;
     use coload::sim::native::{build_object, gravity};
     use mujoco_rs::prelude::*;
     use nalgebra::Matrix3;

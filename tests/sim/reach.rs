@@ -10,7 +10,7 @@ use coload::experiment::Experiment;
 use coload::report::summary::RunStatus;
 use coload::sim::reach::{self, ReachFailure};
 use coload::sim::run::{RunOptions, run};
-use coload::sim::run_setup::{RunPlan, plan};
+use coload::sim::run::{RunPlan, plan};
 use mujoco_rs::prelude::*;
 
 use crate::common::{experiment, out_dir, root};

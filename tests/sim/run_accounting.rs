@@ -13,7 +13,7 @@ use coload::distributor::Method;
 use coload::experiment::Experiment;
 use coload::report::summary::{RunStatus, RunSummary, WarningKind};
 use coload::sim::run::{RunOptions, run};
-use coload::sim::run_setup::plan;
+use coload::sim::run::plan;
 
 use crate::common::{coload, out_dir, root};
 

@@ -10,7 +10,7 @@ use coload::experiment::Experiment;
 use coload::report::summary::{RunStatus, RunSummary};
 use coload::sim::run::McapObserver;
 use coload::sim::run::{Observer, RunOptions, run};
-use coload::sim::run_setup::plan;
+use coload::sim::run::plan;
 
 use crate::common::{coload, experiment, out_dir, root};
 
@@ -176,7 +176,7 @@ fn step_counts_past_the_limits_are_errors_before_anything_runs() {
     }
     // The limit itself is allowed: 1e8 steps is planned (not run).
     let exp = Experiment::parse(&file, base.replace("duration: 10.0", "duration: 1.0e5")).unwrap();
-    assert_eq!(plan(exp, Some(&out_dir("limits_ok"))).unwrap().steps, coload::sim::run_setup::MAX_STEPS);
+    assert_eq!(plan(exp, Some(&out_dir("limits_ok"))).unwrap().steps, coload::sim::run::MAX_STEPS);
 }
 
 #[test]

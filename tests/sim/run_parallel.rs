@@ -7,7 +7,7 @@ use coload::distributor::Method;
 use coload::experiment::Experiment;
 use coload::report::summary::{RunStatus, RunSummary};
 use coload::sim::run::{RunOptions, run_in_folder};
-use coload::sim::run_setup::{RunPlan, plan};
+use coload::sim::run::{RunPlan, plan};
 
 use crate::common::{experiment, out_dir};
 

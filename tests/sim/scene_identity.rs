@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use coload::sim::scene::size::MAX_BODIES;
+use coload::sim::scene::MAX_BODIES;
 use coload::sim::scene::{Scene, SceneError};
 
 use crate::common::{out_dir, root};

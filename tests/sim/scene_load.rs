@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use coload::sim::bridge::TaskSpace;
+use coload::robot::TaskSpace;
 use coload::sim::scene::{ObjectJoints, Scene, SceneError};
 use coload::sim::scene_gen::{ring_scene, SHIPPED};
 use mujoco_rs::prelude::*;

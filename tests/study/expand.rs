@@ -34,7 +34,7 @@ fn grid_times_zip_and_the_baseline_twins() {
     assert_eq!(ids.len(), 18, "ids must be distinct");
     for p in &s.points {
         assert!(p.id.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || "._-".contains(c)), "{}", p.id);
-        let params = coload::study::id::params_json(&p.params);
+        let params = coload::study::params_json(&p.params);
         if s.method(p.index) == "unconstrained" {
             assert_eq!(p.baseline, None, "{}", p.id);
             continue;
@@ -43,7 +43,7 @@ fn grid_times_zip_and_the_baseline_twins() {
         let twin = s.points.iter().find(|q| Some(&q.id) == p.baseline.as_ref()).unwrap_or_else(|| panic!("{}: no twin", p.id));
         let mut want = params.clone();
         want["distributor.method"] = "unconstrained".into();
-        assert_eq!(coload::study::id::params_json(&twin.params), want, "{} -> {}", p.id, twin.id);
+        assert_eq!(coload::study::params_json(&twin.params), want, "{} -> {}", p.id, twin.id);
         // Zipped keys move together: period 2 always with radius 0.05.
         let (period, radius) = (params["trajectory.period"].as_f64().unwrap(), params["trajectory.radius"].as_f64().unwrap());
         assert!((period, radius) == (2.0, 0.05) || (period, radius) == (4.0, 0.04), "{params}");
@@ -51,7 +51,7 @@ fn grid_times_zip_and_the_baseline_twins() {
     // The experiment of a point holds its values.
     let p = &s.points[3];
     let e = &s.experiments[3];
-    assert_eq!(e.spec.arms["a1"].power_cap, coload::study::id::params_json(&p.params)["arms.a1.power_cap"].as_f64());
+    assert_eq!(e.spec.arms["a1"].power_cap, coload::study::params_json(&p.params)["arms.a1.power_cap"].as_f64());
     assert_eq!(e.spec.duration, 0.2);
     assert!(!e.spec.record.mcap, "record: false is the default of a study");
 }
@@ -95,7 +95,7 @@ fn seed_and_generated_scene_axes() {
     let s = prep("seed_scene", "base: BASE\nbaseline: none\nscene: {ring: [3, 4]}\nseed: {from: 5, count: 3}\ngrid:\n  distributor.method: [dual]\n");
     assert_eq!(s.points.len(), 6);
     assert_eq!(s.axes, ["scene", "distributor.method", "seed"]);
-    let p = coload::study::id::params_json(&s.points[4].params);
+    let p = coload::study::params_json(&s.points[4].params);
     assert_eq!(p, serde_json::json!({"scene": "ring:4", "distributor.method": "dual", "seed": 6}));
     assert_eq!(s.experiments[4].spec.seed, 6);
     assert!(s.experiments[4].spec.scene.ends_with("scenes/ring-4.xml"), "{}", s.experiments[4].spec.scene);

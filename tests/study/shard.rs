@@ -1,6 +1,6 @@
 //! `--shard I/N` and `--shard auto` (Slurm job arrays, Kubernetes indexed Jobs).
 
-use coload::study::shard::{Shard, ShardError, parse};
+use coload::study::{Shard, ShardError, parse_shard as parse};
 
 fn env<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
     move |k| vars.iter().find(|(n, _)| *n == k).map(|(_, v)| (*v).to_owned())

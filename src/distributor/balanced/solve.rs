@@ -1,4 +1,4 @@
-//! The entry points of the balanced problem ([`balanced`], [`cap_scale`], and `solve_with`
+//! The entry points of the balanced problem ([`balanced`], `cap_scale_with`, and `solve_with`
 //! for `dual` and `cap_scale.rs`) and its full answer [`Balanced`]: the treatment of zero
 //! caps and of an infinite `s*` (module docs of `balanced.rs`, "Edge cases") around the
 //! recursion of `team.rs`.
@@ -149,15 +149,8 @@ where
 }
 
 /// `s*`, the smallest common scale of the caps that makes (39) feasible (dimensionless;
-/// `> 1`: infeasible). `None` when no arm is capped or when no scale suffices.
-pub fn cap_scale<D: DimName>(r: &Reduced<D>, settings: &Settings) -> Option<f64>
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    cap_scale_with(r, settings, &mut Phi::new(r.n_arms()))
-}
-
-/// [`cap_scale`] with the evaluator `ev` (grown to N arms if needed, then reused).
+/// `> 1`: infeasible), with the evaluator `ev` (grown to N arms if needed, then reused).
+/// `None` when no arm is capped or when no scale suffices.
 pub(crate) fn cap_scale_with<D: DimName>(r: &Reduced<D>, settings: &Settings, ev: &mut Phi<D>) -> Option<f64>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,

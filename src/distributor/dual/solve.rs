@@ -23,7 +23,9 @@ where
     out
 }
 
-/// Exact power-capped optimum of (39) by Newton on the concave dual (module doc).
+/// Exact power-capped optimum of (39) by Newton on the concave dual (module doc), with the
+/// evaluator `ev` (grown to N arms if needed, then reused: the `Distributor` keeps one across
+/// solves).
 ///
 /// Returns status `optimal` with `f` (N vectors of length m, equivalent Cartesian forces),
 /// `cap_multipliers = lambda` (N, dimensionless, 0 for uncapped and slack arms),
@@ -31,15 +33,6 @@ where
 /// `infeasible` with `s*` (`None` when no scale suffices) and the balanced distribution as
 /// `f` (the least-overloaded one, computed by the feasibility test; `cap_multipliers` zero)
 /// when the caps cannot be met; `iteration_limit` with the last iterate.
-pub fn dual<D: DimName>(r: &Reduced<D>, settings: &Settings) -> ReducedSolution<D>
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    dual_with(r, settings, &mut Phi::new(r.n_arms()))
-}
-
-/// [`dual`] with the evaluator `ev` (grown to N arms if needed, then reused: the
-/// `Distributor` keeps one across solves). Same result as [`dual`].
 pub(crate) fn dual_with<D: DimName>(r: &Reduced<D>, settings: &Settings, ev: &mut Phi<D>) -> ReducedSolution<D>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,

@@ -54,7 +54,7 @@ impl Recorder {
     /// # Errors
     /// [`RecordError::Channel`] if the topic is taken, the schema is not a JSON object, or
     /// Foxglove's schema parser would refuse it (and drop the topic):
-    /// [`crate::record::schema_check`] names the fields; I/O errors as in [`Recorder::create`].
+    /// `crate::record::schema_check` names the fields; I/O errors as in [`Recorder::create`].
     pub fn json_channel(
         &mut self,
         topic: &str,
@@ -201,7 +201,7 @@ impl Recorder {
 
     /// Writes an already encoded message (JSON from [`encode_json`], or a Foxglove message's
     /// protobuf bytes) on `channel` at `log_time_ns`: the path of a writer thread
-    /// ([`crate::record::background`]) whose producer encodes and checks the values.
+    /// (`crate::record::background`) whose producer encodes and checks the values.
     ///
     /// # Errors
     /// [`RecordError::OutOfOrder`], [`RecordError::Channel`] for an unknown channel; I/O
@@ -326,7 +326,7 @@ impl JsonProblem {
 /// non-finite number.
 ///
 /// # Errors
-/// [`JsonProblem`] naming the field.
+/// `JsonProblem` naming the field.
 pub fn encode_json<T: Serialize + ?Sized>(value: &T, out: &mut Vec<u8>) -> Result<(), JsonProblem> {
     out.clear();
     serde_json::to_writer(&mut *out, value).map_err(|e| JsonProblem::Encode(e.to_string()))?;

@@ -1,30 +1,31 @@
 //! The results and the report of a study (`coload report DIR [DIR...]`, also run at the end
-//! of `coload sweep`): read the folders a sweep wrote ([`merge`]), check the study is whole,
+//! of `coload sweep`): read the folders a sweep wrote (`merge`), check the study is whole,
 //! and write into the output folder
-//! - `results.csv`, `results.jsonl`: one row per run ([`results`]; columns in
+//! - `results.csv`, `results.jsonl`: one row per run (`results`; columns in
 //!   `studies/README.md`, "Results and reports");
-//! - `paired.tex`: the paired table ([`paired`]) for LaTeX (booktabs);
-//! - `figures/*.png`, `figures/*.svg` ([`charts`], drawn with plotters);
-//! - `report.md`, `report.html` ([`page`]; the HTML self-contained, figures inline).
+//! - `paired.tex`: the paired table (`paired`) for LaTeX (booktabs);
+//! - `figures/*.png`, `figures/*.svg` (`charts`, drawn with plotters);
+//! - `report.md`, `report.html` (`page`; the HTML self-contained, figures inline).
 //!
 //! Pure with respect to the simulation: it reads files only (no MuJoCo).
 
-pub mod charts;
-pub mod error;
-pub mod figure;
-pub mod glyph;
-pub mod merge;
-pub mod page;
-pub mod paired;
-pub mod plot;
-pub mod results;
-pub mod series_file;
-pub mod table;
+pub(crate) mod charts;
+pub(crate) mod error;
+pub(crate) mod figure;
+pub(crate) mod glyph;
+pub(crate) mod merge;
+pub(crate) mod page;
+pub(crate) mod paired;
+pub(crate) mod plot;
+pub(crate) mod results;
+pub(crate) mod series_file;
+pub(crate) mod table;
 
 use std::path::{Path, PathBuf};
 
 pub use error::StudyError;
-pub use merge::{Study, read_study};
+pub use merge::{PointMeta, Run, Study, StudyMeta, read_study};
+pub use results::Row;
 
 /// Options of [`report`].
 #[derive(Debug, Clone, Default)]

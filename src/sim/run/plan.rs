@@ -9,7 +9,7 @@ use mujoco_rs::mujoco_c::{mjtBias, mjtDyn, mjtGain, mjtTrn};
 use mujoco_rs::prelude::*;
 use nalgebra::Vector3;
 
-pub use super::schedule::{Schedule, Streams};
+pub use super::schedule::Streams;
 use crate::sim::native::{self, NativeBuildError, NativeScene};
 use crate::sim::scene::{Names, ObjectJoints, Scene, SceneError};
 use crate::experiment::load::{Experiment, ExperimentError, inertia_matrix};

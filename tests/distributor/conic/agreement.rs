@@ -3,7 +3,7 @@
 //! tolerance.
 
 use approx::assert_relative_eq;
-use coload::distributor::{Arm, Method, Problem, Reduced, Status, conic};
+use coload::distributor::{Arm, Method, Problem, Reduced, Status, cap_scale_socp};
 use nalgebra::{DVector, DefaultAllocator, DimName, U3, U6, allocator::Allocator};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -84,7 +84,7 @@ where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
     let r = Reduced::<D>::new(p, 1e6).unwrap();
-    let (_, f) = conic::cap_scale_socp(&r, &settings()).unwrap();
+    let (_, f) = cap_scale_socp(&r, &settings()).unwrap();
     f.iter()
         .zip(&r.offset)
         .map(|(f, o)| DVector::from_column_slice((f - o).as_slice()))

@@ -3,7 +3,7 @@
 //! convention of THEORY.md case 2).
 
 use approx::assert_relative_eq;
-use coload::distributor::{Arm, Distribution, Method, Problem, Reduced, Status, conic};
+use coload::distributor::{Arm, Distribution, Method, Problem, Reduced, Status, socp};
 use nalgebra::{DMatrix, DVector, U6};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -225,7 +225,7 @@ fn cap_multipliers_reproduce_the_closed_form_for_given_lambda() {
             .collect();
         let p = Problem::new(w.clone(), arms).unwrap();
         let r = Reduced::<U6>::new(&p, 1e6).unwrap();
-        let s = conic::socp(&p, &r, &settings());
+        let s = socp(&p, &r, &settings());
         assert_eq!(s.status, Status::Optimal, "{:?}", s.notes);
         let nu = s.equality_multiplier.unwrap();
         let z = r.m_of(&s.cap_multipliers).try_inverse().unwrap() * r.alpha;

@@ -3,7 +3,7 @@
 //! `socp` method's verdict).
 
 use approx::assert_relative_eq;
-use coload::distributor::{Arm, Method, Problem, Reduced, Status, conic};
+use coload::distributor::{Arm, Method, Problem, Reduced, Status, cap_scale_socp, socp};
 use nalgebra::{DMatrix, DVector, U1, U3, U6};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -25,7 +25,7 @@ fn infeasible_caps() {
         .collect();
     let p = Problem::new(w.clone(), arms.clone()).unwrap();
     let r = Reduced::<U3>::new(&p, 1e6).unwrap();
-    let s = conic::socp(&p, &r, &settings());
+    let s = socp(&p, &r, &settings());
     assert_eq!(s.status, Status::Infeasible);
     assert!(
         s.f.is_empty(),
@@ -43,7 +43,7 @@ fn infeasible_caps() {
         .collect();
     let p = Problem::new(w, arms).unwrap();
     let r = Reduced::<U3>::new(&p, 1e6).unwrap();
-    let s = conic::socp(&p, &r, &settings());
+    let s = socp(&p, &r, &settings());
     assert_eq!(s.status, Status::Infeasible);
     assert!(s.f.is_empty());
     assert!(
@@ -51,7 +51,7 @@ fn infeasible_caps() {
         "{:?}",
         s.notes
     );
-    let (s_star, _) = conic::cap_scale_socp(&r, &settings()).unwrap();
+    let (s_star, _) = cap_scale_socp(&r, &settings()).unwrap();
     assert_relative_eq!(s_star, 1.0 / 0.81, max_relative = 1e-7);
 }
 
@@ -71,7 +71,7 @@ fn cap_below_residual_is_infeasible() {
     let p = Problem::new(DVector::from_element(1, 1.0), arms).unwrap();
     let r = Reduced::<U1>::new(&p, 1e6).unwrap();
     assert_relative_eq!(r.residual[0], 1.0, epsilon = 1e-12);
-    let s = conic::socp(&p, &r, &settings());
+    let s = socp(&p, &r, &settings());
     assert_eq!(s.status, Status::Infeasible);
     assert!(s.f.is_empty());
     assert_eq!(s.iterations, 0);
@@ -82,7 +82,7 @@ fn cap_below_residual_is_infeasible() {
     );
     // Arm 0's power is at least r_0 = 1, so its ratio is at least r_0 / P_0,max = 2; the
     // uncapped arm 1 carries everything (f_0 = 0), so s* = 2 exactly.
-    let (s_star, f) = conic::cap_scale_socp(&r, &settings()).unwrap();
+    let (s_star, f) = cap_scale_socp(&r, &settings()).unwrap();
     assert_relative_eq!(s_star, 2.0, max_relative = 1e-7);
     assert!(f[0][0].abs() < 1e-6 && (f[1][0] - 1.0).abs() < 1e-6);
 }
@@ -112,7 +112,7 @@ fn infeasible_torque_limits() {
     let capped: Vec<Arm> = arms.into_iter().map(|a| a.with_power_cap(100.0)).collect();
     let p = Problem::new(DVector::from_element(1, 3.0), capped).unwrap();
     let r = Reduced::<U1>::new(&p, 1e6).unwrap();
-    let s = conic::socp(&p, &r, &settings());
+    let s = socp(&p, &r, &settings());
     assert_eq!(s.status, Status::Infeasible);
     assert_eq!(
         s.f.len(),
@@ -145,7 +145,7 @@ fn cap_scale_identical_arms() {
             .collect();
         let p = Problem::new(w.clone(), arms).unwrap();
         let r = Reduced::<U6>::new(&p, 1e6).unwrap();
-        let (s_star, f) = conic::cap_scale_socp(&r, &settings()).unwrap();
+        let (s_star, f) = cap_scale_socp(&r, &settings()).unwrap();
         let n = n_arms as f64;
         assert_relative_eq!(s_star, c * c * w.norm_squared() / (n * n * cap), max_relative = 1e-7);
         for fk in &f {
@@ -171,7 +171,7 @@ fn cap_scale_scaled_arms() {
             .collect();
         let p = Problem::new(w.clone(), arms).unwrap();
         let r = Reduced::<U3>::new(&p, 1e6).unwrap();
-        let (s_star, f) = conic::cap_scale_socp(&r, &settings()).unwrap();
+        let (s_star, f) = cap_scale_socp(&r, &settings()).unwrap();
         let radii: Vec<f64> = (0..4).map(|k| caps[k].sqrt() / (a * c[k])).collect();
         let sum: f64 = radii.iter().sum();
         assert_relative_eq!(s_star, w.norm_squared() / (sum * sum), max_relative = 1e-7);
@@ -191,13 +191,13 @@ fn cap_scale_none_without_caps_and_zero_with_an_uncapped_arm() {
     let arms = identical(3, 3, 1.0);
     let p = Problem::new(w.clone(), arms.clone()).unwrap();
     let r = Reduced::<U3>::new(&p, 1e6).unwrap();
-    assert!(conic::cap_scale_socp(&r, &settings()).is_none());
+    assert!(cap_scale_socp(&r, &settings()).is_none());
     let mut capped = arms;
     capped[0] = capped[0].clone().with_power_cap(1.0);
     capped[1] = capped[1].clone().with_power_cap(0.0);
     let p = Problem::new(w, capped).unwrap();
     let r = Reduced::<U3>::new(&p, 1e6).unwrap();
-    let (s_star, f) = conic::cap_scale_socp(&r, &settings()).unwrap();
+    let (s_star, f) = cap_scale_socp(&r, &settings()).unwrap();
     assert!(s_star.abs() < 1e-8, "s* = {s_star}");
     assert!(f[1].norm() < 1e-9);
 }
@@ -213,20 +213,20 @@ fn cap_scale_brackets_feasibility() {
     let base: Vec<Arm> = arms.iter().map(|a| a.clone().with_power_cap(1.0)).collect();
     let p = Problem::new(w.clone(), base).unwrap();
     let r = Reduced::<U6>::new(&p, 1e6).unwrap();
-    let (s_star, _) = conic::cap_scale_socp(&r, &settings()).unwrap();
+    let (s_star, _) = cap_scale_socp(&r, &settings()).unwrap();
     // Caps P_k,max = s P_k,max(base): feasible iff s >= s*.
     for (s, feasible) in [(s_star * 1.01, true), (s_star * 0.99, false)] {
         let arms: Vec<Arm> = arms.iter().map(|a| a.clone().with_power_cap(s)).collect();
         let p = Problem::new(w.clone(), arms).unwrap();
         let r = Reduced::<U6>::new(&p, 1e6).unwrap();
-        let sol = conic::socp(&p, &r, &settings());
+        let sol = socp(&p, &r, &settings());
         assert_eq!(
             sol.status == Status::Optimal,
             feasible,
             "s = {s}, s* = {s_star}: {:?}",
             sol.notes
         );
-        let (s2, _) = conic::cap_scale_socp(&r, &settings()).unwrap();
+        let (s2, _) = cap_scale_socp(&r, &settings()).unwrap();
         assert_relative_eq!(s2, s_star / s, max_relative = 1e-6);
     }
 }

@@ -1,8 +1,8 @@
 //! Shared helpers of the `socp` tests: random arms and wrenches, the KKT check from the raw
 //! problem data, the finiteness check, and the feasibility read-outs (`s_tau` from the notes,
-//! `s*` from [`conic::cap_scale_socp`]; both dimensionless).
+//! `s*` from [`cap_scale_socp`]; both dimensionless).
 
-use coload::distributor::{Arm, Distribution, Method, Problem, Reduced, Settings, Status, conic, distribute};
+use coload::distributor::{Arm, Distribution, Method, Problem, Reduced, Settings, Status, cap_scale_socp, distribute};
 use nalgebra::{DMatrix, DVector, U1, U2, U3, U4, U5, U6};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
@@ -188,12 +188,12 @@ pub(super) fn with_limits_scaled(p: &Problem, s: f64) -> Problem {
 pub(super) fn cap_scale_of(p: &Problem) -> Option<f64> {
     let st = settings();
     match p.m() {
-        1 => conic::cap_scale_socp(&Reduced::<U1>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
-        2 => conic::cap_scale_socp(&Reduced::<U2>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
-        3 => conic::cap_scale_socp(&Reduced::<U3>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
-        4 => conic::cap_scale_socp(&Reduced::<U4>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
-        5 => conic::cap_scale_socp(&Reduced::<U5>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
-        6 => conic::cap_scale_socp(&Reduced::<U6>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
+        1 => cap_scale_socp(&Reduced::<U1>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
+        2 => cap_scale_socp(&Reduced::<U2>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
+        3 => cap_scale_socp(&Reduced::<U3>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
+        4 => cap_scale_socp(&Reduced::<U4>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
+        5 => cap_scale_socp(&Reduced::<U5>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
+        6 => cap_scale_socp(&Reduced::<U6>::new(p, 1e6).unwrap(), &st).map(|x| x.0),
         _ => unreachable!(),
     }
 }
