@@ -48,12 +48,20 @@ pub fn python_check(file: &Path) -> serde_json::Value {
     report
 }
 
-/// Wait until `file` holds at least `bytes` bytes (a run that is writing it), failing the test
-/// after `limit`.
-pub fn wait_for_size(file: &Path, bytes: u64, limit: std::time::Duration) {
+/// Wait until `file` holds at least `bytes` bytes while `child` (the run writing it) runs,
+/// failing the test after `limit`, or at once with the run's stderr if it ended first.
+pub fn wait_for_size(child: &mut std::process::Child, file: &Path, bytes: u64, limit: std::time::Duration) {
     let t0 = std::time::Instant::now();
     while std::fs::metadata(file).map_or(0, |m| m.len()) < bytes {
-        assert!(t0.elapsed() < limit, "{} did not reach {bytes} bytes", file.display());
+        if let Ok(Some(status)) = child.try_wait() {
+            let mut err = String::new();
+            if let Some(mut e) = child.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut e, &mut err);
+            }
+            panic!("the run writing {} ended ({status}) before the file reached {bytes} bytes: {err}", file.display());
+        }
+        let len = std::fs::metadata(file).map_or(0, |m| m.len());
+        assert!(t0.elapsed() < limit, "{} did not reach {bytes} bytes in {limit:?} ({len} bytes; the run is still going)", file.display());
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
 }

@@ -162,7 +162,7 @@ fn a_killed_run_is_recovered_with_every_complete_chunk() {
     let dir = out_dir("kill");
     let file = dir.join("run.mcap");
     let mut child = spawn_long_run(&dir);
-    wait_for_size(&file, 1_500_000, Duration::from_secs(120));
+    wait_for_size(&mut child, &file, 1_500_000, Duration::from_secs(120));
     child.kill().unwrap(); // SIGKILL: no handler runs
     let status = child.wait().unwrap();
     assert!(!status.success());
@@ -188,8 +188,8 @@ fn a_killed_run_is_recovered_with_every_complete_chunk() {
 fn ctrl_c_finishes_the_run_and_its_files() {
     let dir = out_dir("sigint");
     let file = dir.join("run.mcap");
-    let child = spawn_long_run(&dir);
-    wait_for_size(&file, 600_000, Duration::from_secs(120));
+    let mut child = spawn_long_run(&dir);
+    wait_for_size(&mut child, &file, 600_000, Duration::from_secs(120));
     let pid = child.id().to_string();
     assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();

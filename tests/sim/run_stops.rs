@@ -14,8 +14,8 @@ use crate::common::{coload, experiment, out_dir, python_check, spawn_long_run, w
 fn signal_finishes_the_run(sig: &str, code: i32, name: &str) {
     let dir = out_dir(&format!("sig{sig}"));
     let file = dir.join("run.mcap");
-    let child = spawn_long_run(&dir);
-    wait_for_size(&file, 300_000, Duration::from_secs(120));
+    let mut child = spawn_long_run(&dir);
+    wait_for_size(&mut child, &file, 300_000, Duration::from_secs(120));
     assert!(Command::new("kill").args([&format!("-{sig}"), &child.id().to_string()]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(code), "SIG{sig}: {}", String::from_utf8_lossy(&out.stderr));
@@ -41,7 +41,7 @@ fn a_second_run_into_a_folder_in_use_is_refused() {
     let dir = out_dir("busy");
     let file = dir.join("run.mcap");
     let mut first = spawn_long_run(&dir);
-    wait_for_size(&file, 100_000, Duration::from_secs(120));
+    wait_for_size(&mut first, &file, 100_000, Duration::from_secs(120));
     let out = coload()
         .args(["run", experiment("tri_arm_capped").to_str().unwrap(), "--quiet", "--duration", "0.1", "--out", dir.to_str().unwrap()])
         .output()
@@ -51,7 +51,7 @@ fn a_second_run_into_a_folder_in_use_is_refused() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("another coload run") && err.contains(&format!("process {}", first.id())) && err.contains("--out"), "{err}");
     // The first run's recording is intact and still growing: the second touched nothing.
-    wait_for_size(&file, size_after + 50_000, Duration::from_secs(120));
+    wait_for_size(&mut first, &file, size_after + 50_000, Duration::from_secs(120));
     first.kill().unwrap();
     let _ = first.wait();
     // Once the first has ended, the folder can be used again.
