@@ -2,7 +2,8 @@
 //! figure for every pair whose runs both recorded `series.csv` (panels: the arms capped in
 //! the constrained run, at most [`MAX_PANELS`], those whose baseline peak is highest against
 //! the cap first), the energy cost against cap tightness when there are pairs, and solver
-//! time by method.
+//! time by method, and tracking and wrench agreement against model error where the study
+//! varies a belief.
 
 use std::path::Path;
 
@@ -10,6 +11,7 @@ use super::error::StudyError;
 use super::figure::{Figure, render};
 use super::merge::Study;
 use super::paired::{Pair, capped_arms};
+use super::plot::belief::BeliefPlot;
 use super::plot::energy::EnergyPlot;
 use super::plot::power::{ArmPanel, PowerPlot};
 use super::plot::solver::SolverPlot;
@@ -103,6 +105,10 @@ pub fn figures(dir: &Path, study: &Study, results: &Results, pairs: &[Pair<'_>])
     if !solver.is_empty() {
         let caption = "Distributor wall time per step by method: each run's median (circle) and 99th percentile (triangle), log scale.";
         out.push(render(dir, "solver_time", caption, (900, 560), &SolverPlot { methods: solver })?);
+    }
+    if let Some(plot) = BeliefPlot::of(study) {
+        let caption = "RMS position error and RMS wrench error (planned against transmitted) of every run against the error of the payload the controller believed (the summary's belief against the scene's), log scale; one colour per setting of the study's other axes.";
+        out.push(render(dir, "model_error", caption, plot.size(), &plot)?);
     }
     Ok(out)
 }

@@ -4,12 +4,15 @@
 //! - `results.csv`, `results.jsonl`: one row per run ([`results`]; columns in
 //!   `studies/README.md`, "Results and reports");
 //! - `paired.tex`: the paired table ([`paired`]) for LaTeX (booktabs);
+//! - `claims.json`: "Methods at the same point" ([`same_point`]) and the caps claims
+//!   ([`claims`]), also a section of both pages;
 //! - `figures/*.png`, `figures/*.svg` ([`charts`], drawn with plotters);
 //! - `report.md`, `report.html` ([`page`]; the HTML self-contained, figures inline).
 //!
 //! Pure with respect to the simulation: it reads files only (no MuJoCo).
 
 pub mod charts;
+pub mod claims;
 pub mod error;
 pub mod figure;
 pub mod glyph;
@@ -18,6 +21,8 @@ pub mod page;
 pub mod paired;
 pub mod plot;
 pub mod results;
+pub mod same_point;
+pub mod same_point_page;
 pub mod series_file;
 pub mod table;
 
@@ -109,7 +114,11 @@ pub fn report(dirs: &[PathBuf], opts: &ReportOptions) -> Result<ReportOutcome, S
         files.push(f.png.clone());
         files.push(f.svg.clone());
     }
-    let page = page::Page { study: &study, results: &res, paired: &table, figures: &figures };
+    let comparisons = same_point::comparisons(&study, &res)?;
+    let claims = claims::claims(&study, &comparisons, &pairs);
+    let methods = same_point_page::Section { comparisons, claims };
+    write(&out.join("claims.json"), &methods.json(), &mut files)?;
+    let page = page::Page { study: &study, results: &res, paired: &table, figures: &figures, methods: &methods };
     write(&out.join("report.md"), &page.markdown(), &mut files)?;
     write(&out.join("report.html"), &page.html(), &mut files)?;
     Ok(ReportOutcome { out, files, runs: res.rows.len(), pairs: pairs.len(), problems: study.problems() })

@@ -15,6 +15,8 @@ pub struct Page<'a> {
     pub results: &'a Results,
     pub paired: &'a Table,
     pub figures: &'a [Figure],
+    /// "Methods at the same point" and the caps claims.
+    pub methods: &'a super::same_point_page::Section,
 }
 
 impl Page<'_> {
@@ -98,6 +100,7 @@ impl Page<'_> {
         } else {
             let _ = writeln!(o, "{}", self.paired.markdown());
         }
+        o.push_str(&self.methods.markdown());
         o.push_str("## Figures\n\n");
         for f in self.figures {
             let _ = writeln!(o, "![{}](figures/{}.png)\n\n{} ([SVG](figures/{}.svg))\n", f.name, f.name, f.caption, f.name);
@@ -124,6 +127,7 @@ impl Page<'_> {
              th, td {{ border: 1px solid #bbb; padding: 0.25em 0.5em; }}\n\
              th {{ background: #eee; }}\n td.n {{ text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }}\n\
              .partial {{ background: #fdd; border: 2px solid #c00; padding: 0.5em; font-weight: bold; }}\n\
+             .claim.not-held {{ color: #a00; }} .claim.held {{ color: #060; }}\n\
              figure {{ margin: 1.5em 0; }} figure svg {{ max-width: 100%; height: auto; }}\n\
              </style>\n</head>\n<body>\n<h1>{title}</h1>\n"
         );
@@ -141,6 +145,7 @@ impl Page<'_> {
         } else {
             o.push_str(&self.paired.html());
         }
+        o.push_str(&self.methods.html());
         o.push_str("<h2>Figures</h2>\n");
         for f in self.figures {
             let svg = f.svg_text.trim_start();
