@@ -9,14 +9,16 @@
 //! - inertia error `100 max_ij |I_belief,ij - I_ij| / max_ij |I_ij|` (%),
 //!
 //! each column drawn only when some run's belief differs there. Runs are grouped by the axes
-//! other than the seed and the beliefs (e.g. feedback on and off), one colour per group; a
-//! run that did not complete is a triangle.
+//! other than the seed and the beliefs (e.g. feedback on and off), one colour and marker per
+//! group; a run that did not complete is a triangle.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde_json::Value;
 
-use super::super::figure::{Draw, LABEL, LEGEND_H, Mark, TICK, TITLE, colour, err, legend, tick};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::super::figure::{Draw, LABEL, LEGEND_H, TICK, TITLE, colour, err, tick};
 use super::super::merge::Study;
 
 /// One run's point on the figure.
@@ -118,10 +120,31 @@ impl BeliefPlot {
     }
 }
 
-/// A log axis' label at 1, 2 and 5 times a power of ten, none elsewhere.
-fn one_two_five(v: &f64) -> String {
-    let m = *v / 10f64.powf(v.log10().floor());
-    if [1.0, 2.0, 5.0].iter().any(|k| (m - k).abs() < 1e-6) { tick(v) } else { String::new() }
+/// The labelled values of a log axis over `[lo, hi]`: 1, 2 and 5 times the powers of ten
+/// when it spans more than a decade and a half, else 1 to 9 times them (so that a short range
+/// still gets two or more labels).
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let steps: &[f64] = if hi / lo > 30.0 { &[1.0, 2.0, 5.0] } else { &[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0] };
+    let mut out = Vec::new();
+    let mut p = 10f64.powf(lo.log10().floor());
+    while p <= hi {
+        out.extend(steps.iter().map(|m| m * p).filter(|v| *v >= lo && *v <= hi));
+        p *= 10.0;
+    }
+    out
+}
+
+/// A group's marker: the first group filled discs, the second rings drawn over them (so that
+/// coinciding runs of both stay visible), the rest filled squares; a run that did not
+/// complete is a filled triangle.
+fn marker<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, at: (i32, i32), group: usize, completed: bool, c: RGBColor) -> Result<(), String> {
+    let (x, y) = at;
+    match (completed, group) {
+        (false, _) => area.draw(&TriangleMarker::new(at, 7, c.filled())).map_err(err),
+        (true, 0) => area.draw(&Circle::new(at, 5, c.filled())).map_err(err),
+        (true, 1) => area.draw(&Circle::new(at, 8, c.stroke_width(2))).map_err(err),
+        (true, _) => area.draw(&Rectangle::new([(x - 5, y - 5), (x + 5, y + 5)], c.filled())).map_err(err),
+    }
 }
 
 impl Draw for BeliefPlot {
@@ -129,12 +152,15 @@ impl Draw for BeliefPlot {
         let body = root.titled("Tracking and wrench agreement against model error", ("sans-serif", TITLE)).map_err(err)?;
         let (mut strip, mut body) = body.split_vertically(LEGEND_H);
         // One legend line per entry: group labels can be long (a feedback gain mapping).
-        let mut entries: Vec<(String, Mark)> = self.groups.iter().enumerate().map(|(i, g)| (g.clone(), Mark::Circle(colour(i)))).collect();
+        let mut entries: Vec<(String, usize, bool, RGBColor)> = self.groups.iter().enumerate().map(|(i, g)| (g.clone(), i, true, colour(i))).collect();
         if self.runs.iter().any(|r| !r.completed) {
-            entries.push(("did not complete (diverged or failed): its figures over the steps it ran".into(), Mark::Triangle(BLACK)));
+            entries.push(("did not complete (diverged or failed): its figures over the steps it ran".into(), 0, false, BLACK));
         }
-        for (i, e) in entries.iter().enumerate() {
-            legend(&strip, 80, std::slice::from_ref(e))?;
+        let font = TextStyle::from(("sans-serif", LABEL).into_font()).color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+        for (i, (label, group, completed, c)) in entries.iter().enumerate() {
+            let y = (LEGEND_H / 2) as i32;
+            marker(&strip, (98, y), *group, *completed, *c)?;
+            strip.draw(&Text::new(label.clone(), (124, y), font.clone())).map_err(err)?;
             if i + 1 < entries.len() {
                 (strip, body) = body.split_vertically(LEGEND_H);
             }
@@ -163,22 +189,27 @@ impl Draw for BeliefPlot {
                     .x_desc(COLUMNS[c])
                     .y_desc(*row)
                     .x_label_formatter(&tick)
-                    .y_label_formatter(&one_two_five)
                     .x_labels(6)
-                    .y_labels(30)
+                    .y_labels(0)
+                    .y_label_formatter(&|_| String::new())
                     .label_style(("sans-serif", TICK))
                     .axis_desc_style(("sans-serif", LABEL))
                     .light_line_style(TRANSPARENT)
                     .draw()
                     .map_err(err)?;
+                // The y labels, drawn here: plotters' own log ticks leave short ranges
+                // unlabelled.
+                let label = TextStyle::from(("sans-serif", TICK).into_font()).color(&BLACK).pos(Pos::new(HPos::Right, VPos::Center));
+                for v in log_ticks(lo, hi) {
+                    chart.draw_series(std::iter::once(PathElement::new(vec![(0.0, v), (xmax, v)], RGBColor(225, 225, 225).stroke_width(1)))).map_err(err)?;
+                    let (px, py) = chart.backend_coord(&(0.0, v));
+                    root.draw(&PathElement::new(vec![(px - 6, py), (px, py)], BLACK.stroke_width(1))).map_err(err)?;
+                    root.draw(&Text::new(tick(&v), (px - 9, py), label.clone())).map_err(err)?;
+                }
                 for b in &self.runs {
                     let Some(y) = y_of(b).filter(|y| *y > 0.0) else { continue };
-                    let col = colour(b.group);
-                    if b.completed {
-                        chart.draw_series(std::iter::once(Circle::new((b.error[c], y), 5, col.filled()))).map_err(err)?;
-                    } else {
-                        chart.draw_series(std::iter::once(TriangleMarker::new((b.error[c], y), 7, col.filled()))).map_err(err)?;
-                    }
+                    let at = chart.backend_coord(&(b.error[c], y));
+                    marker(root, at, b.group, b.completed, colour(b.group))?;
                 }
             }
         }
