@@ -5,18 +5,23 @@
 # usage: SLURM_CI_DIR=/tmp/slurm-ci scripts/slurm/local_cluster.sh up|down
 #   up:   writes $SLURM_CI_DIR/slurm.conf (one node `localhost`, this machine's CPUs), starts
 #         munged, slurmctld and slurmd, and waits until the node is idle (about 2 s).
-#   down: stops the three daemons it started.
-# Clients need `export SLURM_CONF=$SLURM_CI_DIR/slurm.conf`.
+#   down: stops the daemons it started (a munged that was already running is reused, not
+#         started, and left running).
+# Clients need `export SLURM_CONF=$SLURM_CI_DIR/slurm.conf`. SLURM_CI_PORTS="CTLD D" chooses the
+# daemons' TCP ports (default "6817 6818", Slurm's), so two clusters can be up at once.
 set -euo pipefail
 R=${SLURM_CI_DIR:?set SLURM_CI_DIR to a scratch folder (the same for up and down)}; export SLURM_CONF=$R/slurm.conf
 w(){ for i in $(seq 200); do kill -0 "$1" 2>/dev/null || return 0; sleep 0.05; done; return 1; }
 CPUS=$(nproc)
+read -r CTLD_PORT D_PORT <<<"${SLURM_CI_PORTS:-6817 6818}"
 case "${1:-}" in up|down) ;; *) echo "usage: $0 up|down" >&2; exit 2;; esac
 if [ "$1" = up ]; then
   rm -rf "$R"; mkdir -p "$R"/{ctld,spool,log}
   cat > "$SLURM_CONF" <<EOF
 ClusterName=ci
 SlurmctldHost=localhost
+SlurmctldPort=$CTLD_PORT
+SlurmdPort=$D_PORT
 SlurmUser=root
 AuthType=auth/munge
 CredType=cred/munge
@@ -41,12 +46,19 @@ PartitionName=debug Nodes=localhost Default=YES MaxTime=INFINITE State=UP
 EOF
   install -d -o munge -g munge -m 755 /run/munge
   [ -s /etc/munge/munge.key ] || runuser -u munge -- /usr/sbin/mungekey --create   # Debian postinst already makes one
-  runuser -u munge -- /usr/sbin/munged && cp /run/munge/munged.pid "$R/munged.mypid"
+  if munge -n </dev/null 2>/dev/null | unmunge >/dev/null 2>&1; then
+    : # a munged already answers (another cluster, or the system's): share it
+  else
+    runuser -u munge -- /usr/sbin/munged && cp /run/munge/munged.pid "$R/munged.mypid"
+  fi
   setsid nohup slurmctld -D -c -f "$SLURM_CONF" >"$R/log/ctld.out" 2>&1 </dev/null & echo $! >"$R/ctld.mypid"
   setsid nohup slurmd -D -N localhost -f "$SLURM_CONF" >"$R/log/d.out" 2>&1 </dev/null & echo $! >"$R/d.mypid"
   for i in $(seq 150); do sinfo -h -o %T 2>/dev/null | grep -qx idle && exit 0; sleep 0.2; done
   echo "slurm did not come up"; tail "$R"/log/*; exit 1
 else
-  P="$(cat "$R"/d.mypid "$R"/ctld.mypid "$R"/munged.mypid)"; kill -TERM $P 2>/dev/null || true
+  P="$(cat "$R"/d.mypid "$R"/ctld.mypid "$R"/munged.mypid 2>/dev/null || true)"
+  [ -n "$P" ] || { echo "$0: no daemons of $R to stop" >&2; exit 0; }
+  # shellcheck disable=SC2086 # P is a list of PIDs
+  kill -TERM $P 2>/dev/null || true
   for p in $P; do w "$p" || kill -KILL "$p"; done
 fi

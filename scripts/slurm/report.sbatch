@@ -5,6 +5,7 @@
 # Environment: OUT (the sweep's output folder), COLOAD (default `coload` on PATH).
 #SBATCH --job-name=coload-report
 #SBATCH --cpus-per-task=1
+# Output in the working folder (submit.sh: LOGS, never OUT itself).
 #SBATCH --output=slurm-coload-report-%j.out
 set -euo pipefail
 : "${OUT:?set OUT to the output folder}"

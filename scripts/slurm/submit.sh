@@ -3,6 +3,8 @@
 # usage: scripts/slurm/submit.sh STUDY OUT [SHARDS] [-- extra sbatch flags...]
 # Prints the two job ids (array, report). COLOAD selects the binary (default: `coload` on PATH,
 # else target/release/coload of this checkout). OUT must be on a file system every node sees.
+# The jobs' Slurm output files go to LOGS (default OUT.logs, beside OUT: a sweep refuses an OUT
+# that holds files other than its own), the jobs' working folder.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 [ $# -ge 2 ] || { echo "usage: $0 STUDY OUT [SHARDS] [-- sbatch flags...]" >&2; exit 2; }
@@ -17,9 +19,11 @@ if [ -z "${COLOAD:-}" ]; then
     else echo "$0: no coload binary: set COLOAD, put coload on PATH, or build with cargo build --release" >&2; exit 2
     fi
 fi
-mkdir -p "$out"
+logs=$(realpath -m "${LOGS:-$out.logs}")
+mkdir -p "$out" "$logs"
 export STUDY="$study" OUT="$out" COLOAD
-array=$(sbatch --parsable --array=0-$((shards - 1)) --chdir="$out" --export=ALL "$@" "$here/sweep.sbatch")
+array=$(sbatch --parsable --array=0-$((shards - 1)) --chdir="$logs" --export=ALL "$@" "$here/sweep.sbatch")
 array=${array%%;*}
-report=$(sbatch --parsable --dependency=afterany:"$array" --chdir="$out" --export=ALL "$@" "$here/report.sbatch")
+report=$(sbatch --parsable --dependency=afterany:"$array" --chdir="$logs" --export=ALL "$@" "$here/report.sbatch")
 echo "$array ${report%%;*}"
+echo "$0: array $array (${shards} tasks) and report ${report%%;*} submitted; Slurm output in $logs" >&2

@@ -6,6 +6,7 @@
 # COLOAD (the coload binary; default `coload` on PATH), EXTRA (further `coload sweep` flags).
 #SBATCH --job-name=coload-sweep
 #SBATCH --cpus-per-task=2
+# Output in the working folder (submit.sh: LOGS, never OUT itself).
 #SBATCH --output=slurm-coload-sweep-%A_%a.out
 set -euo pipefail
 : "${STUDY:?set STUDY to the study file}" "${OUT:?set OUT to the output folder}"

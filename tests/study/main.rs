@@ -6,4 +6,5 @@ mod errors;
 mod expand;
 mod resume;
 mod shard;
+mod slurm;
 mod sweep;
