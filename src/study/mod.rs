@@ -80,7 +80,7 @@ fn list_points(errors: &[PointError]) -> String {
 
 /// `coload <version> <git describe>`: recorded in `study.json` and every `point.json`, and
 /// hashed into the study's SHA-256 (two builds never mix in one folder). The describe part is
-/// the build environment's `COLOAD_GIT_DESCRIBE`, else `unknown`.
+/// `COLOAD_GIT_DESCRIBE`, which build.rs sets (`git describe --always --dirty`, else `unknown`).
 pub fn code_version() -> String {
     format!("coload {} {}", env!("CARGO_PKG_VERSION"), option_env!("COLOAD_GIT_DESCRIBE").unwrap_or("unknown"))
 }
