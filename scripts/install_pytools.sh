@@ -3,7 +3,9 @@
 # (scripts/check_mcap.py) into the project-local, git-ignored venv .pytools/.
 #
 # Pinned from PyPI: mcap (the reference Python reader), jsonschema (validates every JSON
-# message against its channel's JSON Schema), and mcap's decompressors zstandard and lz4.
+# message against its channel's JSON Schema), mcap's decompressors zstandard and lz4, and
+# pandas (tests/report/python.rs reads a study's results.csv and results.jsonl with it, as a
+# user would; numpy comes with it).
 # Idempotent: a venv that already holds exactly these versions is left alone; otherwise the
 # venv is (re)created and the pins installed. Needs python3 with venv and PyPI reachable.
 #
@@ -16,6 +18,7 @@ PINS=(
     "jsonschema==4.26.0"
     "zstandard==0.25.0"
     "lz4==4.4.5"
+    "pandas==3.1.2"
 )
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -34,7 +37,7 @@ for pin in sys.argv[1:]:
     name, want = pin.split("==")
     if version(name) != want:
         sys.exit(1)
-import mcap.reader, jsonschema, zstandard, lz4.frame  # noqa: F401  (importable, not only listed)
+import mcap.reader, jsonschema, zstandard, lz4.frame, pandas  # noqa: F401  (importable, not only listed)
 PYEOF
 }
 

@@ -1,34 +1,23 @@
-//! `results.csv` and `results.jsonl` as they are, read by pandas (installed into `.pytools`
-//! with pip when PyPI is reachable), else by Python's csv and json modules: the same rows
-//! and columns, the numbers the same `f64`s.
+//! `results.csv` and `results.jsonl` as they are, read by pandas (pinned in
+//! `scripts/install_pytools.sh`, which `python()` runs): the same rows and columns, the
+//! numbers the same `f64`s.
 
 use super::common::*;
 use super::complete::reported;
 
 const READ: &str = r#"
-import sys, json, csv
+import sys, json
 out = sys.argv[1]
-try:
-    import pandas as pd
-    reader = "pandas " + pd.__version__
-    df = pd.read_csv(out + "/results.csv")
-    dj = pd.read_json(out + "/results.jsonl", lines=True)
-    rows, cols = df.shape
-    assert list(df.columns) == list(dj.columns), "csv and jsonl columns differ"
-    assert df["total_energy"].dtype.kind == "f" and df["solver_median_ns"].dtype.kind in "if"
-    energy = [float(x) for x in df["total_energy"]]
-    assert energy == [float(x) for x in dj["total_energy"]]
-    points = list(df["point"])
-except ImportError:
-    reader = "csv module (pandas is not installed in .pytools)"
-    with open(out + "/results.csv", newline="") as f:
-        table = list(csv.DictReader(f))
-    rows, cols = len(table), len(table[0])
-    energy = [float(r["total_energy"]) for r in table]
-    with open(out + "/results.jsonl") as f:
-        lines = [json.loads(l) for l in f]
-    assert [l["total_energy"] for l in lines] == energy
-    points = [r["point"] for r in table]
+import pandas as pd
+reader = "pandas " + pd.__version__
+df = pd.read_csv(out + "/results.csv")
+dj = pd.read_json(out + "/results.jsonl", lines=True)
+rows, cols = df.shape
+assert list(df.columns) == list(dj.columns), "csv and jsonl columns differ"
+assert df["total_energy"].dtype.kind == "f" and df["solver_median_ns"].dtype.kind in "if"
+energy = [float(x) for x in df["total_energy"]]
+assert energy == [float(x) for x in dj["total_energy"]]
+points = list(df["point"])
 print(json.dumps({"reader": reader, "rows": rows, "cols": cols, "energy": energy, "points": points}))
 "#;
 
@@ -36,8 +25,6 @@ print(json.dumps({"reader": reader, "rows": rows, "cols": cols, "energy": energy
 fn python_reads_the_results_as_they_are() {
     let out = reported();
     let py = python();
-    // pandas when pip can install it (best effort: offline, the csv module reads them).
-    let _ = std::process::Command::new(py).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--retries", "0", "--timeout", "10", "pandas"]).output();
     let o = std::process::Command::new(py).arg("-c").arg(READ).arg(out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
