@@ -8,3 +8,4 @@ mod resume;
 mod shard;
 mod slurm;
 mod sweep;
+mod version;
