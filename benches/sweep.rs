@@ -14,7 +14,7 @@
 //!   `wall_time_s` (their `summary.json`), as % of that sum: expanding the study, the
 //!   folders, the series, `point.json`, process start. Target: at most 5 %.
 //! - `report/100_runs`: `coload report` on a folder of 100 runs (25 caps x paper, dual, socp,
-//!   + 25 twins; 0.5 s each, series on), swept once into `target/bench-sweep/report100` and
+//!   and 25 twins; 0.5 s each, series on), swept once into `target/bench-sweep/report100` and
 //!   reused by later benches of the same build (`--resume` finds it complete; another build
 //!   sweeps it anew, as the study's hash holds the code version). Target: under 2 s.
 //!
