@@ -8,4 +8,6 @@ mod expand;
 mod resume;
 mod model_error;
 mod shard;
+mod slurm;
 mod sweep;
+mod version;
