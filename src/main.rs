@@ -165,8 +165,35 @@ enum Command {
         #[arg(long)]
         partial: bool,
     },
+    /// Solver time against the number of arms on seeded random capped problems: median and
+    /// 99th percentile per method and N, written to DIR/scaling.csv, DIR/scaling.md and a
+    /// log-log figure DIR/scaling.png and .svg.
+    Scaling(ScalingArgs),
     /// Print the versions of coload and of the MuJoCo library it runs with.
     Version,
+}
+
+/// `coload scaling`'s arguments.
+#[derive(clap::Args)]
+struct ScalingArgs {
+    /// Output folder (created; the four files are replaced).
+    #[arg(long, short)]
+    out: PathBuf,
+    /// Methods, comma-separated (default: all).
+    #[arg(long, value_delimiter = ',', value_parser = parse_method)]
+    methods: Option<Vec<Method>>,
+    /// Numbers of arms, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "3,4,8,16,32,64")]
+    arms: Vec<usize>,
+    /// Problems timed per method and N.
+    #[arg(long, default_value_t = 200)]
+    samples: usize,
+    /// Seed of the first problem (the others: seed + 1, seed + 2, ...).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// `coload sweep`'s arguments.
@@ -352,6 +379,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             emit(&format!("reported {} runs ({} pairs) in {}: {} files\n", done.runs, done.pairs, done.out.display(), done.files.len()));
             Ok(ExitCode::SUCCESS)
         }
+        Command::Scaling(args) => scaling(&args),
         Command::Version => {
             println!("coload {}", env!("CARGO_PKG_VERSION"));
             #[cfg(feature = "sim")]
@@ -516,4 +544,37 @@ fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
         }
     }
     Ok(ExitCode::from(code))
+}
+
+fn scaling(args: &ScalingArgs) -> anyhow::Result<ExitCode> {
+    use std::io::IsTerminal;
+
+    use coload::report::scaling::{self, ScalingOptions};
+
+    let defaults = ScalingOptions::default();
+    let opts = ScalingOptions {
+        methods: args.methods.clone().unwrap_or(defaults.methods),
+        arms: args.arms.clone(),
+        samples: args.samples,
+        seed: args.seed,
+        ..defaults
+    };
+    opts.check()?;
+    let show = !args.quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+    let bar = indicatif::ProgressBar::hidden();
+    if show {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("scaling [{bar:40}] {pos}/{len} (method, N)  {elapsed} (eta {eta})")
+                .expect("static template")
+                .progress_chars("=> "),
+        );
+    }
+    bar.set_length((opts.methods.len() * opts.arms.len()) as u64);
+    let rows = scaling::measure(&opts, |done, _| bar.set_position(done as u64)).map_err(scaling::ScalingError::from)?;
+    bar.finish_and_clear();
+    let w = scaling::write(&args.out, &rows, &opts)?;
+    emit(&scaling::to_markdown(&rows, &opts.methods, &opts.arms));
+    emit(&format!("wrote {}, {}, {}, {}\n", w.csv.display(), w.markdown.display(), w.png.display(), w.svg.display()));
+    Ok(ExitCode::SUCCESS)
 }

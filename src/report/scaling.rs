@@ -10,13 +10,42 @@
 //! the active-set algorithm): it runs up to `paper_max_arms` (the distributor's setting,
 //! default 12) and its larger N are rows marked skipped, with the reason.
 //!
+//! `dual` and `balanced` run up to [`DENSE_MAX_ARMS`] (their Newton is dense in N); past it
+//! their rows are skipped too.
+//!
 //! Wall-clock figures depend on the machine (machines differ 2-3x): compare the ratios
 //! between methods of one run, not figures across machines.
+//!
+//! [`write`] puts the rows in a folder: `scaling.csv` ([`to_csv`]), `scaling.md` ([`page`])
+//! and the log-log figure `scaling.png` and `scaling.svg` ([`plot::ScalingPlot`]).
+
+mod plot;
 
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
+use crate::distributor::limits::DENSE_MAX_ARMS;
 use crate::distributor::random::capped_problem;
 use crate::distributor::{Distributor, InputError, Method, Settings, Status};
+use crate::report::study::StudyError;
+
+pub use plot::ScalingPlot;
+
+/// Why a scaling measurement cannot be made or written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScalingError {
+    /// An option is out of range (`field` is the [`ScalingOptions`] field, which is also
+    /// the `coload scaling` flag).
+    #[error("scaling: `{field}` {problem}; {fix}")]
+    Options { field: &'static str, problem: String, fix: &'static str },
+    /// The generator's problem was refused.
+    #[error("scaling: {0}")]
+    Input(#[from] InputError),
+    /// A file could not be written or the figure drawn (the error names the file).
+    #[error(transparent)]
+    Output(#[from] StudyError),
+}
 
 /// What to measure.
 #[derive(Debug, Clone)]
@@ -48,6 +77,36 @@ impl Default for ScalingOptions {
     }
 }
 
+impl ScalingOptions {
+    /// `Err` naming the field when a list is empty or repeats an entry, an N is 0, or
+    /// `samples` is 0.
+    ///
+    /// # Errors
+    /// [`ScalingError::Options`].
+    pub fn check(&self) -> Result<(), ScalingError> {
+        let bad = |field, problem: String, fix| Err(ScalingError::Options { field, problem, fix });
+        if self.methods.is_empty() {
+            return bad("methods", "is empty".into(), "name at least one method");
+        }
+        if let Some(m) = self.methods.iter().enumerate().find_map(|(i, m)| self.methods[..i].contains(m).then_some(m)) {
+            return bad("methods", format!("names `{}` twice", m.as_str()), "name each method once");
+        }
+        if self.arms.is_empty() {
+            return bad("arms", "is empty".into(), "give at least one number of arms, e.g. 3,4,8");
+        }
+        if self.arms.contains(&0) {
+            return bad("arms", "holds 0".into(), "every number of arms is at least 1");
+        }
+        if let Some(n) = self.arms.iter().enumerate().find_map(|(i, n)| self.arms[..i].contains(n).then_some(n)) {
+            return bad("arms", format!("lists {n} twice"), "give each number of arms once");
+        }
+        if self.samples == 0 {
+            return bad("samples", "is 0".into(), "time at least 1 problem per method and N");
+        }
+        Ok(())
+    }
+}
+
 /// One method at one N.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ScalingRow {
@@ -69,6 +128,20 @@ pub struct ScalingRow {
 fn percentile(v: &[u64], q: f64) -> u64 {
     let rank = (q * v.len() as f64).ceil().max(1.0) as usize;
     v[rank.min(v.len()) - 1]
+}
+
+/// Why `method` is not run at `n` arms, if it is not.
+fn skip_reason(method: Method, n: usize, settings: &Settings) -> Option<String> {
+    match method {
+        Method::Paper if n > settings.paper_max_arms => {
+            Some(format!("paper visits up to 2^N subsets; N = {n} is past paper_max_arms = {}", settings.paper_max_arms))
+        }
+        Method::Dual | Method::Balanced if n > DENSE_MAX_ARMS => Some(format!(
+            "{}'s Newton is dense in N; N = {n} is past DENSE_MAX_ARMS = {DENSE_MAX_ARMS}",
+            method.as_str()
+        )),
+        _ => None,
+    }
 }
 
 /// Measure every method at every N (module docs). `progress` is called after each row with
@@ -94,11 +167,8 @@ pub fn measure(opts: &ScalingOptions, mut progress: impl FnMut(usize, usize)) ->
                 not_optimal: 0,
                 skipped: None,
             };
-            if method == Method::Paper && n > opts.settings.paper_max_arms {
-                row.skipped = Some(format!(
-                    "paper visits up to 2^N subsets; N = {n} is past paper_max_arms = {}",
-                    opts.settings.paper_max_arms
-                ));
+            if let Some(reason) = skip_reason(method, n, &opts.settings) {
+                row.skipped = Some(reason);
             } else {
                 let mut solver = Distributor::new(opts.settings.clone())?;
                 for _ in 0..opts.warmup {
@@ -174,6 +244,67 @@ pub fn to_markdown(rows: &[ScalingRow], methods: &[Method], arms: &[usize]) -> S
     s
 }
 
+/// `scaling.md`: what was measured, the table ([`to_markdown`]), the skipped rows with
+/// their reasons, and the figure.
+pub fn page(rows: &[ScalingRow], opts: &ScalingOptions) -> String {
+    let mut s = String::from("# Solver time against the number of arms\n\n");
+    let _ = writeln!(
+        s,
+        "coload {}: seeded random capped problems (m = 6, 6 joints per arm, caps binding on every third arm), \
+         {} problems per method and N (seeds {}..{}), {} untimed solves first; the distributor's own solve time, \
+         median (99th percentile) in microseconds. Wall-clock figures vary 2-3x between machines: compare methods \
+         within one table.\n",
+        env!("CARGO_PKG_VERSION"),
+        opts.samples,
+        opts.seed,
+        opts.seed.wrapping_add(opts.samples as u64 - 1),
+        opts.warmup
+    );
+    s.push_str(&to_markdown(rows, &opts.methods, &opts.arms));
+    let skipped: Vec<&ScalingRow> = rows.iter().filter(|r| r.skipped.is_some()).collect();
+    if !skipped.is_empty() {
+        s.push_str("\nNot measured (`-`):\n\n");
+        for r in skipped {
+            let _ = writeln!(s, "- `{}`, N = {}: {}", r.method, r.arms, r.skipped.as_deref().unwrap_or_default());
+        }
+    }
+    let odd: Vec<&ScalingRow> = rows.iter().filter(|r| r.not_optimal > 0).collect();
+    if !odd.is_empty() {
+        s.push_str("\nSamples whose status was not `optimal` (timed all the same):\n\n");
+        for r in odd {
+            let _ = writeln!(s, "- `{}`, N = {}: {} of {}", r.method, r.arms, r.not_optimal, r.samples);
+        }
+    }
+    s.push_str("\n![Solver time against N](scaling.png)\n");
+    s
+}
+
+/// What [`write`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    pub csv: PathBuf,
+    pub markdown: PathBuf,
+    pub png: PathBuf,
+    pub svg: PathBuf,
+}
+
+/// Write `dir/scaling.csv`, `dir/scaling.md`, `dir/scaling.png` and `dir/scaling.svg`
+/// (each atomically; `dir` is created).
+///
+/// # Errors
+/// [`ScalingError::Output`] naming the file.
+pub fn write(dir: &Path, rows: &[ScalingRow], opts: &ScalingOptions) -> Result<Written, ScalingError> {
+    use crate::report::study::{figure, write_atomic};
+    std::fs::create_dir_all(dir).map_err(|source| StudyError::Write { path: dir.to_owned(), source })?;
+    let csv = dir.join("scaling.csv");
+    write_atomic(&csv, to_csv(rows).as_bytes())?;
+    let markdown = dir.join("scaling.md");
+    write_atomic(&markdown, page(rows, opts).as_bytes())?;
+    let plot = ScalingPlot::new(rows, &opts.methods, opts.samples);
+    let fig = figure::render(dir, "scaling", "Solver time against the number of arms", plot::SIZE, &plot)?;
+    Ok(Written { csv, markdown, png: fig.png, svg: fig.svg })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -185,6 +316,17 @@ mod tests {
         assert_eq!(percentile(&v, 0.99), 99);
         assert_eq!(percentile(&[7], 0.99), 7);
         assert_eq!(percentile(&[1, 2, 3], 0.5), 2);
+    }
+
+    #[test]
+    fn dense_methods_are_skipped_past_their_limit_and_only_there() {
+        let s = Settings::default();
+        assert!(skip_reason(Method::Dual, DENSE_MAX_ARMS, &s).is_none());
+        let why = skip_reason(Method::Balanced, DENSE_MAX_ARMS + 1, &s).unwrap();
+        assert!(why.contains("DENSE_MAX_ARMS = 2048"), "{why}");
+        assert!(skip_reason(Method::Socp, DENSE_MAX_ARMS + 1, &s).is_none());
+        assert!(skip_reason(Method::Paper, 12, &s).is_none());
+        assert!(skip_reason(Method::Paper, 13, &s).is_some());
     }
 
     #[test]

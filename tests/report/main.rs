@@ -1,5 +1,6 @@
 //! Tests of a study's results and report (`coload report`, `src/report/study/`) and of the
-//! compact series a run writes for it (`series.csv`, `src/sim/run/series.rs`). The studies are
+//! compact series a run writes for it (`series.csv`, `src/sim/run/series.rs`), and
+//! `coload scaling` (`scaling.rs`). The studies are
 //! real short runs laid out as `coload sweep` lays them (`common.rs`).
 #![cfg(feature = "sim")]
 
@@ -8,4 +9,5 @@ mod complete;
 mod merge;
 mod page;
 mod python;
+mod scaling;
 mod series;
