@@ -16,7 +16,7 @@
 //! Wall-clock figures depend on the machine (machines differ 2-3x): compare the ratios
 //! between methods of one run, not figures across machines.
 //!
-//! [`write`] puts the rows in a folder: `scaling.csv` ([`to_csv`]), `scaling.md` ([`page`])
+//! [`write()`] puts the rows in a folder: `scaling.csv` ([`to_csv`]), `scaling.md` ([`page`])
 //! and the log-log figure `scaling.png` and `scaling.svg` ([`plot::ScalingPlot`]).
 
 mod plot;
@@ -279,7 +279,7 @@ pub fn page(rows: &[ScalingRow], opts: &ScalingOptions) -> String {
     s
 }
 
-/// What [`write`] wrote.
+/// What [`write()`] wrote.
 #[derive(Debug, Clone)]
 pub struct Written {
     pub csv: PathBuf,
