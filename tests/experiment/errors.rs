@@ -5,54 +5,8 @@
 
 #![cfg(feature = "sim")]
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn fixture(name: &str) -> PathBuf {
-    [env!("CARGO_MANIFEST_DIR"), "tests", "data", "experiments", name].iter().collect()
-}
-
-/// A fresh, empty temporary folder for one test (`temp_dir()/coload-experiment-errors-PID-TEST`),
-/// removed again when dropped.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(test: &str) -> TempDir {
-        let dir = std::env::temp_dir().join(format!("coload-experiment-errors-{}-{test}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create the temporary folder");
-        TempDir(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-/// `coload run FIXTURE --out TMP/out -q EXTRA..`, from inside `TMP` (so that nothing lands in
-/// the source tree even if `--out` were ignored). Returns the output, the `--out` folder and
-/// the guard of `TMP`.
-fn run(test: &str, name: &str, extra: &[&str]) -> (Output, PathBuf, TempDir) {
-    let tmp = TempDir::new(test);
-    let out_dir = tmp.0.join("out");
-    let out = Command::new(env!("CARGO_BIN_EXE_coload"))
-        .arg("run")
-        .arg(fixture(name))
-        .arg("--out")
-        .arg(&out_dir)
-        .arg("-q")
-        .args(extra)
-        .current_dir(&tmp.0)
-        .output()
-        .expect("run coload");
-    (out, out_dir, tmp)
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use crate::common::{fixture, run, stderr};
 
 /// Run an invalid fixture and check the common part of every error: exit status 2, no output
 /// folder, and a message that starts `coload: error: <fixture path>:LINE:COLUMN: `. Returns

@@ -3,6 +3,7 @@
 //!
 //! `cargo test --test experiment` runs them all; `cargo test --test experiment errors::` one module.
 
+mod common;
 mod errors;
 mod guard;
 mod overrides;

@@ -5,51 +5,8 @@
 
 #![cfg(feature = "sim")]
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn fixture(name: &str) -> PathBuf {
-    [env!("CARGO_MANIFEST_DIR"), "tests", "data", "experiments", name].iter().collect()
-}
-
-/// A fresh temporary folder (`temp_dir()/coload-set-flag-PID-TEST`), removed when dropped.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(test: &str) -> TempDir {
-        let dir = std::env::temp_dir().join(format!("coload-set-flag-{}-{test}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create the temporary folder");
-        TempDir(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-/// `coload run FIXTURE --out TMP/out -q ARGS..` from inside `TMP`.
-fn run(test: &str, name: &str, args: &[&str]) -> (Output, PathBuf, TempDir) {
-    let tmp = TempDir::new(test);
-    let out_dir = tmp.0.join("out");
-    let out = Command::new(env!("CARGO_BIN_EXE_coload"))
-        .arg("run")
-        .arg(fixture(name))
-        .arg("--out")
-        .arg(&out_dir)
-        .arg("-q")
-        .args(args)
-        .current_dir(&tmp.0)
-        .output()
-        .expect("run coload");
-    (out, out_dir, tmp)
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use crate::common::{fixture, run, stderr};
 
 /// Run with `args`, expect exit 2, nothing written, and one line of message; returns it.
 #[track_caller]
