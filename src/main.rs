@@ -243,6 +243,18 @@ fn emit(text: &str) {
     }
 }
 
+/// A progress bar on stderr drawn with `template`: hidden with `quiet`, when stderr is not a
+/// terminal, or when `CI` is set.
+fn progress_bar(quiet: bool, template: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    let bar = indicatif::ProgressBar::hidden();
+    if !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none() {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        bar.set_style(indicatif::ProgressStyle::with_template(template).expect("static template").progress_chars("=> "));
+    }
+    bar
+}
+
 fn parse_method(s: &str) -> Result<Method, String> {
     s.parse()
 }
@@ -404,11 +416,7 @@ fn run_experiment(
     quiet: bool,
     strict: bool,
 ) -> anyhow::Result<ExitCode> {
-    use std::io::IsTerminal;
-    use std::sync::Arc;
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
-    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    use std::sync::atomic::Ordering;
 
     use coload::experiment::Experiment;
     use coload::report::summary::render_table;
@@ -417,34 +425,16 @@ fn run_experiment(
 
     let exp = Experiment::load(file)?.with_overrides(overrides)?;
     let plan = plan(exp, out.as_deref())?;
-    // SIGINT (Ctrl-C), SIGTERM (timeout, kill, Slurm, container stops) and SIGHUP stop the
-    // run cleanly after the current step; a second one of the same kind while finishing
-    // falls through to the default action (terminate).
-    let caught_signal = Arc::new(AtomicUsize::new(0));
-    let armed = Arc::new(AtomicBool::new(false));
-    for sig in [SIGINT, SIGTERM, SIGHUP] {
-        // In this order: the first signal finds `armed` false (no default action), then arms it.
-        let _ = signal_hook::flag::register_conditional_default(sig, armed.clone())
-            .and_then(|_| signal_hook::flag::register(sig, armed.clone()))
-            .and_then(|_| signal_hook::flag::register_usize(sig, caught_signal.clone(), sig as usize));
-    }
-    let show = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
-    let bar = show.then(|| {
-        let b = indicatif::ProgressBar::new(plan.steps as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} steps  {elapsed} (eta {eta})")
-                .expect("static template")
-                .progress_chars("=> "),
-        );
-        b.set_message(plan.experiment.spec.name.clone());
-        b
+    let caught_signal = stop_flag();
+    let bar = progress_bar(quiet, "{msg} [{bar:40}] {pos}/{len} steps  {elapsed} (eta {eta})");
+    bar.set_length(plan.steps as u64);
+    bar.set_message(plan.experiment.spec.name.clone());
+    let progress: Option<Box<dyn FnMut(usize, usize) + Send>> = (!bar.is_hidden()).then(|| {
+        let b = bar.clone();
+        Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize) + Send>
     });
-    let progress: Option<Box<dyn FnMut(usize, usize) + Send>> =
-        bar.clone().map(|b| Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize) + Send>);
     let done = run_in_folder(&plan, RunOptions { interrupt: Some(caught_signal.clone()), progress })?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    bar.finish_and_clear();
     // The figures are printed whatever happened to the summary file.
     let summary = &done.summary;
     match format {
@@ -463,8 +453,10 @@ fn run_experiment(
     Ok(ExitCode::from(done.exit_code(strict, caught_signal.load(Ordering::Relaxed))))
 }
 
-/// SIGINT, SIGTERM and SIGHUP set the returned flag (the runs stop after their current
-/// step); a second one of the same kind falls through to the default action (terminate).
+/// SIGINT (Ctrl-C), SIGTERM (timeout, kill, Slurm, container stops) and SIGHUP set the
+/// returned flag to the signal's number (the runs stop cleanly after their current step); a
+/// second one of the same kind while finishing falls through to the default action
+/// (terminate).
 #[cfg(feature = "sim")]
 fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicUsize> {
     use std::sync::Arc;
@@ -474,6 +466,7 @@ fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicUsize> {
     let stop = Arc::new(AtomicUsize::new(0));
     let armed = Arc::new(AtomicBool::new(false));
     for sig in [SIGINT, SIGTERM, SIGHUP] {
+        // In this order: the first signal finds `armed` false (no default action), then arms it.
         let _ = signal_hook::flag::register_conditional_default(sig, armed.clone())
             .and_then(|_| signal_hook::flag::register(sig, armed.clone()))
             .and_then(|_| signal_hook::flag::register_usize(sig, stop.clone(), sig as usize));
@@ -482,10 +475,7 @@ fn stop_flag() -> std::sync::Arc<std::sync::atomic::AtomicUsize> {
 }
 
 #[cfg(feature = "sim")]
-#[allow(clippy::too_many_arguments)]
 fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
-    use std::io::IsTerminal;
-
     use coload::study::{SweepEvent, SweepOptions, parse_shard, prepare, sweep};
 
     let SweepArgs { study, out, jobs, shard, shard_count, resume, max_points, quiet, no_report } = args;
@@ -495,16 +485,7 @@ fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
         eprintln!("coload: note: {note}");
     }
     let stop = stop_flag();
-    let show = !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
-    let bar = indicatif::ProgressBar::hidden();
-    if show {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} points  {elapsed} (eta {eta})")
-                .expect("static template")
-                .progress_chars("=> "),
-        );
-    }
+    let bar = progress_bar(*quiet, "{msg} [{bar:40}] {pos}/{len} points  {elapsed} (eta {eta})");
     let b = bar.clone();
     let on_event = Box::new(move |e: SweepEvent<'_>| match e {
         SweepEvent::Start { to_run, .. } => {
@@ -547,8 +528,6 @@ fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn scaling(args: &ScalingArgs) -> anyhow::Result<ExitCode> {
-    use std::io::IsTerminal;
-
     use coload::report::scaling::{self, ScalingOptions};
 
     let defaults = ScalingOptions::default();
@@ -560,16 +539,7 @@ fn scaling(args: &ScalingArgs) -> anyhow::Result<ExitCode> {
         ..defaults
     };
     opts.check()?;
-    let show = !args.quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
-    let bar = indicatif::ProgressBar::hidden();
-    if show {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("scaling [{bar:40}] {pos}/{len} (method, N)  {elapsed} (eta {eta})")
-                .expect("static template")
-                .progress_chars("=> "),
-        );
-    }
+    let bar = progress_bar(args.quiet, "scaling [{bar:40}] {pos}/{len} (method, N)  {elapsed} (eta {eta})");
     bar.set_length((opts.methods.len() * opts.arms.len()) as u64);
     let rows = scaling::measure(&opts, |done, _| bar.set_position(done as u64)).map_err(scaling::ScalingError::from)?;
     bar.finish_and_clear();
