@@ -18,10 +18,14 @@
 //!   [`distribute`], the one-shot call (its workspace holds no active set: cold);
 //! - `capped/dual_warm/N`: the same, one [`Distributor`] kept across steps (the previous
 //!   step's active set is the warm start), the control-loop usage;
+//! - `capped/dual_warm_loop/N`: the same with the settings `coload run` uses between
+//!   recorded ticks (`report_cap_scale` and `report_internal_wrench` false: no s* report,
+//!   which `dual_warm` pays for on every call with the default settings, and no internal
+//!   wrenches);
 //! - `capped/socp/N`: `socp` on the same steps (one `Distributor`; Clarabel starts cold);
 //! - `capped/dual_no_limits/N`: the same steps without the limits (the cap-only `dual`,
 //!   warm), the reference for what the limits cost;
-//! - `box/dual_cold/N`, `box/dual_warm/N`, `box/dual_no_limits/N`: limits only (a
+//! - `box/dual_cold/N`, `box/dual_warm/N`, `box/dual_warm_loop/N`, `box/dual_no_limits/N`: limits only (a
 //!   box-constrained QP; without them the closed form (36)), as above;
 //! - `box/osqp_warm/N` (feature `bench-osqp`): OSQP on the same QP in the wrenches
 //!   `F = [F_0; ..; F_N-1]` (6N variables: `P = 2 blockdiag(J_k W_k J_k^T)`, `q_k = 2 J_k W_k
@@ -134,6 +138,8 @@ fn cycle(b: &mut criterion::Bencher, steps: &[Problem], mut solve: impl FnMut(&P
 
 fn bench(c: &mut Criterion) {
     let settings = Settings::default();
+    // What `coload run` uses between recorded ticks (no s* report, no internal wrenches).
+    let loop_settings = Settings { report_cap_scale: false, report_internal_wrench: false, ..Settings::default() };
     let mut g = c.benchmark_group("torque_limits");
     // `COLOAD_BENCH_SIZES=3,16` restricts the sizes (and their setup, which runs before any
     // filter applies), e.g. for a profiler.
@@ -149,6 +155,10 @@ fn bench(c: &mut Criterion) {
         let mut warm = Distributor::new(settings.clone()).unwrap();
         g.bench_with_input(BenchmarkId::new("capped/dual_warm", n), &steps, |b, s| {
             cycle(b, s, |p| warm.solve(p, Method::Dual).unwrap().total_power)
+        });
+        let mut looped = Distributor::new(loop_settings.clone()).unwrap();
+        g.bench_with_input(BenchmarkId::new("capped/dual_warm_loop", n), &steps, |b, s| {
+            cycle(b, s, |p| looped.solve(p, Method::Dual).unwrap().total_power)
         });
         let mut socp = Distributor::new(settings.clone()).unwrap();
         g.bench_with_input(BenchmarkId::new("capped/socp", n), &steps, |b, s| {
@@ -167,6 +177,10 @@ fn bench(c: &mut Criterion) {
         let mut warm = Distributor::new(settings.clone()).unwrap();
         g.bench_with_input(BenchmarkId::new("box/dual_warm", n), &boxed, |b, s| {
             cycle(b, s, |p| warm.solve(p, Method::Dual).unwrap().total_power)
+        });
+        let mut looped = Distributor::new(loop_settings.clone()).unwrap();
+        g.bench_with_input(BenchmarkId::new("box/dual_warm_loop", n), &boxed, |b, s| {
+            cycle(b, s, |p| looped.solve(p, Method::Dual).unwrap().total_power)
         });
         let free: Vec<Problem> = boxed.iter().map(without_limits).collect();
         let mut plain = Distributor::new(settings.clone()).unwrap();

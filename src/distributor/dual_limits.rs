@@ -15,29 +15,43 @@
 //! units, and the tolerances below are absolute in these units (rows: a fraction of the limit).
 //!
 //! **Algorithm** (`dual_limits/solve.rs`).
+//! 0. **Warm start** (a `Distributor` solving consecutive steps; not the one-shot
+//!    `distribute`): when the previous answer of this shape came from an active set that
+//!    holds at least one constraint, the problem is scaled by the previous forces, and Newton
+//!    on the previous set starts from the previous answer (forces and every multiplier,
+//!    re-expressed in the new scales), or, when the two previous answers share that set,
+//!    from their linear extrapolation (a smooth trajectory: the start's error is second
+//!    order in the step, which saves one Newton step with held caps). If the set verifies
+//!    (step 2's test, at most 3 passes) that point is the answer; the cap-only dual is not
+//!    run. Otherwise, or after the fast path (no constraint held), the cold route below.
+//!    The optimum is unique, so warm and cold answers agree to round-off (2.4e-14 relative
+//!    in the wrenches, 1e-13 in the multipliers in `tests/distributor/dual_limits/warm.rs`),
+//!    not bit for bit.
 //! 1. The cap-only optimum of `dual.rs` (`f0`, `nu0`, `lambda0`). If it meets every limit
 //!    (`|tau| <= t (1 + 10 tol)`) it is the answer (torque multipliers 0): the fast path.
 //!    If the caps alone are infeasible the answer is `dual`'s own infeasible answer (`s*`,
 //!    the balanced distribution, which ignores the limits; `torque_scale_needed` absent).
-//! 2. Active set (`dual_limits/kkt.rs`): for a guess of the held rows and caps, Newton on the
-//!    KKT equations of that set (exact in one step without held caps; per arm an m x m and a
-//!    q x q factorisation, q the arm's held constraints, then one m x m system in `nu`: the
-//!    Schur complement `sum_k P_k`), then verification: every other row and cap holds to
-//!    `10 tol`, every held multiplier is `>= -10 tol` (clamped to 0). Failing that, every
-//!    violated constraint is added and every wrong-sign one dropped, up to 8 sets. Guesses, in
-//!    order: the previous step's set (warm start, kept in the `Distributor`), the rows `f0`
-//!    violates plus the caps `f0` holds (cold).
+//! 2. Active set (`dual_limits/kkt.rs`, `dual_limits/newton.rs`): for a guess of the held
+//!    rows and caps, Newton on the KKT equations of that set (exact in one step without held
+//!    caps; per arm products with the reduction's `A_k^-1` and a q x q factorisation, q the
+//!    arm's held constraints, then one m x m system in `nu`: the Schur complement
+//!    `sum_k P_k`), then verification: every other row and cap holds to `10 tol`, every held
+//!    multiplier is `>= -10 tol` (clamped to 0). Failing that, every violated constraint is
+//!    added and every wrong-sign one dropped, up to 8 sets. Guesses, in order: the previous
+//!    step's set from `f0` (when step 0 did not verify), the rows `f0` violates plus the caps
+//!    `f0` holds (cold).
 //! 3. If no guess verifies: the interior point (`dual_limits/ipm.rs`, Mehrotra
 //!    predictor-corrector, per arm m x m, one m x m Schur complement per iteration, stop at
 //!    residuals and complementarity `<= 1e-2 * 10 tol`), whose multipliers and slacks give the
 //!    active set (held when the multiplier exceeds the slack) for step 2.
 //! 4. The accepted set is solved once more by Newton from `f0` (the canonical start), so the
-//!    answer depends only on the problem and the set: warm and cold solves agree bit for bit
-//!    whenever they accept the same set.
+//!    cold answer depends only on the problem and the set: two cold solves of one problem
+//!    agree bit for bit whichever guess found the set.
 //!
 //! Stopping rule: Newton stops at a KKT residual of `1e-3 tol` (scaled units; relative to the
-//! O(1) scale of every term), or when it stagnates below `tol`. Cost: the cap-only dual, then
-//! per Newton step O(N (m^3 + q m^2 + q^3)) + O(m^3); one step without held caps, 2-5 with.
+//! O(1) scale of every term), or when it stagnates below `tol`. Cost: cold, the cap-only dual,
+//! then per Newton step O(N (m^2 + q m^2 + q^3)) + O(m^3); one step without held caps, 2-5
+//! with; warm, no cap-only dual and about 2 Newton steps with held caps (1 without).
 //! The interior point costs O(N (n_k m^2 + m^3)) per iteration, 10-30 iterations.
 //!
 //! **Infeasible limits.** When no set verifies and the interior point does not converge, the
@@ -66,22 +80,25 @@
 //! **Allocation.** The scaled problem, the points, the active sets, the per-arm Newton blocks
 //! (fixed size: at most m held constraints per arm, padded to m x m) and the verdicts live in
 //! the `Distributor`'s workspace (`Warm`), sized by the first solve of a shape: the active-set
-//! path allocates nothing after that. Without caps the cap-only optimum is the closed form
-//! (36), written in place, so a warm solve allocates nothing at all; with caps the cap-only
-//! dual (`dual.rs`) allocates its own scratch. The interior point and the infeasible answer
-//! allocate (`tests/distributor/distributor_reuse.rs` counts).
+//! path allocates nothing after that. A warm solve (step 0) allocates nothing at all, with or
+//! without caps; on the cold route without caps the cap-only optimum is the closed form (36),
+//! written in place, and with caps the cap-only dual (`dual.rs`) allocates its own scratch.
+//! The interior point and the infeasible answer allocate
+//! (`tests/distributor/distributor_reuse.rs` counts).
 //!
 //! # Files
 //! | file | what |
 //! |---|---|
 //! | `dual_limits/data.rs` | the scaled problem, rows, points and the conversions back |
-//! | `dual_limits/kkt.rs` | Newton on a fixed active set, verification, the active-set loop |
+//! | `dual_limits/kkt.rs` | active sets, verification, the active-set loop |
+//! | `dual_limits/newton.rs` | Newton on a fixed active set (two passes per iteration) |
 //! | `dual_limits/ipm.rs` | the interior point (power mode; torque-scale mode as fallback) |
 //! | `dual_limits/solve.rs` | `dual_limited`: the policies above and the warm state |
 
 mod data;
 mod ipm;
 mod kkt;
+mod newton;
 mod solve;
 
 pub(crate) use solve::{Warm, dual_limited};

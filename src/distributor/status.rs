@@ -124,8 +124,9 @@ pub struct Settings {
     /// Report `cap_scale_needed` (s*) on every capped result, whatever the method (also
     /// `unconstrained` and `equal`; O(N m^2) per Newton step, `cap_scale.rs`). Default true.
     /// With false, s* is reported only when the method computes it anyway (binding or
-    /// infeasible caps), which saves a Newton solve per call when the caps do not bind; the
-    /// control loop of `coload run` uses false between recorded ticks.
+    /// infeasible caps on `dual`'s cap-only path; not on its warm-started torque-limited
+    /// path), which saves a Newton solve per call; the control loop of `coload run` uses false
+    /// between recorded ticks.
     pub report_cap_scale: bool,
     /// Report the internal (squeezing) wrenches (`internal.rs`) on every result. Default true.
     /// With false, `internal_wrench` is m x 0 and `internal_wrench_norm` empty, which saves the

@@ -310,14 +310,12 @@ fn report_internal_wrench_false_skips_only_the_internal_split() {
     }
 }
 
-/// Warm torque-limited `dual` solves along a smooth trajectory (the previous step's active
-/// set reused): without caps nothing is allocated once warm (the closed form it starts from,
-/// the active-set Newton path, the result); with caps the count equals that of the same
-/// steps without limits, i.e. the cap-only dual's own scratch (`dual.rs`), plus one string
-/// per name the result's `active_set_names` recreates (it keeps no spare strings when the
-/// active set shrinks; counted from the answers): the torque-limit layer adds none. Limits
-/// bind on most steps, so the Newton path (not only the fast path of a cap-only optimum
-/// that meets the limits) is what is counted.
+/// Warm torque-limited `dual` solves along a smooth trajectory (Newton from the previous
+/// answer on its active set) allocate nothing once warm, with and without caps, beyond one
+/// string per name the result's `active_set_names` recreates (it keeps no spare strings when
+/// the active set shrinks; counted from the answers). Limits bind on most steps, so the
+/// Newton path (not only the fast path of a cap-only optimum that meets the limits) is what
+/// is counted.
 #[test]
 fn warm_torque_limited_dual_does_not_allocate() {
     use crate::dual_limits::warm::drift;
@@ -359,11 +357,13 @@ fn warm_torque_limited_dual_does_not_allocate() {
         let (limited, limited_names, bound) = count(&steps);
         assert!(bound >= steps.len() / 2, "N = {n} caps {caps}: limits bind on only {bound} steps");
         let (free, free_names, _) = count(&unlimited);
-        if caps {
-            assert_eq!(limited - limited_names, free - free_names, "N = {n}: the torque-limited layer allocated");
-        } else {
+        println!("N = {n} caps {caps}: allocations {limited} ({limited_names} names) with limits, {free} ({free_names} names) without");
+        // Warm steps start from the previous answer and never run the cap-only dual, so with
+        // caps too nothing is allocated (the same steps without limits go through the
+        // cap-only dual, which allocates its scratch: counted, not asserted).
+        assert_eq!(limited, limited_names, "N = {n} caps {caps}: warm torque-limited dual allocated");
+        if !caps {
             assert_eq!(free, free_names, "N = {n}: dual without caps or limits");
-            assert_eq!(limited, limited_names, "N = {n}: torque-limited dual without caps");
         }
     }
 }

@@ -98,10 +98,19 @@ where
         let s2 = phi * phi / pi;
         self.phi = phi;
         self.pi = pi;
-        self.a.clear();
-        self.a.extend(r.a.iter().map(|a| a * s2));
-        self.a_inv.clear();
-        self.a_inv.extend(r.a_inv.iter().map(|a| a / s2));
+        // In place (a fresh matrix per arm and a copy into the list cost 3x as much).
+        self.a.resize_with(n, OMatrix::<f64, D, D>::zeros);
+        for (dst, src) in self.a.iter_mut().zip(&r.a) {
+            for (d, s) in dst.as_mut_slice().iter_mut().zip(src.as_slice()) {
+                *d = s * s2;
+            }
+        }
+        self.a_inv.resize_with(n, OMatrix::<f64, D, D>::zeros);
+        for (dst, src) in self.a_inv.iter_mut().zip(&r.a_inv) {
+            for (d, s) in dst.as_mut_slice().iter_mut().zip(src.as_slice()) {
+                *d = s / s2;
+            }
+        }
         self.beta.copy_from(&r.alpha);
         self.beta /= phi;
         self.cap.clear();
@@ -114,25 +123,34 @@ where
             let pinned = r.cap[k].is_some_and(|c| c <= tol * pmax);
             self.pinned.push(pinned);
             self.cap.push(r.cap[k].filter(|_| !pinned).map(|c| c / pi));
-            let nj = arm.joints();
+            // Column j of the m x n_k Jacobian is `jac[j m..(j + 1) m]` (column-major).
+            let m = D::DIM;
+            let jac = arm.jacobian.as_slice();
+            let offset = r.offset[k].as_slice();
             let d = &mut self.d[k];
             d.clear();
-            d.extend((0..nj).map(|j| arm.bias[j] - (0..D::DIM).map(|i| arm.jacobian[(i, j)] * r.offset[k][i]).sum::<f64>()));
+            d.extend(jac.chunks_exact(m).zip(arm.bias.iter()).map(|(col, b)| b - col.iter().zip(offset).map(|(j, o)| j * o).sum::<f64>()));
             let rows = &mut self.rows[k];
-            rows.clear();
             let limit = &mut self.limit[k];
             limit.clear();
-            if let Some(lim) = &arm.torque_limit {
-                for j in 0..nj {
-                    let t = lim[j];
-                    let mut g = OVector::<f64, D>::zeros();
-                    for i in 0..D::DIM {
-                        g[i] = arm.jacobian[(i, j)] * phi / t;
+            match &arm.torque_limit {
+                Some(lim) => {
+                    // Rows rewritten in place: upper (2 j), lower (2 j + 1).
+                    let blank = || Row { g: OVector::<f64, D>::zeros(), b0: 0.0, joint: 0, upper: true };
+                    rows.resize_with(2 * lim.len(), blank);
+                    for (j, ((col, (&t, &dj)), pair)) in jac.chunks_exact(m).zip(lim.iter().zip(d.iter())).zip(rows.chunks_exact_mut(2)).enumerate() {
+                        let [up, lo] = pair else { continue };
+                        for ((gu, gl), x) in up.g.iter_mut().zip(lo.g.iter_mut()).zip(col) {
+                            let v = x * phi / t;
+                            *gu = v;
+                            *gl = -v;
+                        }
+                        (up.b0, up.joint, up.upper) = (-dj / t, j, true);
+                        (lo.b0, lo.joint, lo.upper) = (dj / t, j, false);
                     }
-                    rows.push(Row { g: g.clone(), b0: -d[j] / t, joint: j, upper: true });
-                    rows.push(Row { g: -g, b0: d[j] / t, joint: j, upper: false });
+                    limit.extend(lim.iter().copied());
                 }
-                limit.extend(lim.iter().copied());
+                None => rows.clear(),
             }
         }
     }
@@ -223,6 +241,40 @@ where
         self.mu.resize_with(other.mu.len(), Vec::new);
         for (a, b) in self.mu.iter_mut().zip(&other.mu) {
             a.clone_from(b);
+        }
+    }
+
+    /// Re-express the point from the scales `(phi0, pi0)` in `(phi, pi)` (the same forces and
+    /// crate multipliers: `x = f / phi`, `nu = nu_crate phi / pi`, `mu = mu_crate t / pi`,
+    /// `l` unchanged).
+    pub fn rescale(&mut self, phi0: f64, pi0: f64, phi: f64, pi: f64) {
+        let sx = phi0 / phi;
+        for x in &mut self.x {
+            *x *= sx;
+        }
+        self.nu *= (pi0 / phi0) * (phi / pi);
+        let smu = pi0 / pi;
+        for mu in self.mu.iter_mut().flatten() {
+            *mu *= smu;
+        }
+    }
+
+    /// `self = 2 self - prev` in every entry (linear extrapolation from `prev` through
+    /// `self`, both in the same scales and shape).
+    pub fn extrapolate_from(&mut self, prev: &Self) {
+        for (x, x0) in self.x.iter_mut().zip(&prev.x) {
+            *x *= 2.0;
+            *x -= x0;
+        }
+        self.nu *= 2.0;
+        self.nu -= &prev.nu;
+        for (l, l0) in self.l.iter_mut().zip(&prev.l) {
+            *l = 2.0 * *l - l0;
+        }
+        for (mu, mu0) in self.mu.iter_mut().zip(&prev.mu) {
+            for (a, b) in mu.iter_mut().zip(mu0) {
+                *a = 2.0 * *a - b;
+            }
         }
     }
 

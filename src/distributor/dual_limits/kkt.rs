@@ -19,10 +19,10 @@
 // Index loops over arms are the clearest form for the block-structured algebra here.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{DefaultAllocator, DimName, OMatrix, OVector, allocator::Allocator};
+use nalgebra::{DefaultAllocator, DimName, allocator::Allocator};
 
 use super::data::{Limited, Point};
-use crate::distributor::spd;
+use super::newton::{ArmStep, NewtonEnd, newton};
 
 /// Which constraints are held at their bound.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -97,83 +97,6 @@ impl ActiveSet {
     }
 }
 
-/// How the Newton solve of one active set ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum NewtonEnd {
-    /// Residual below the target.
-    Converged,
-    /// A per-arm or the m x m system was singular, a Hessian lost definiteness (`l_k < -1`),
-    /// or the iteration did not converge.
-    Failed,
-}
-
-/// Infinity norm of the KKT residuals of `p` on `set` (scaled units).
-pub(crate) fn residual<D: DimName>(lp: &Limited<D>, set: &ActiveSet, p: &Point<D>) -> f64
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    let mut res: f64 = 0.0;
-    let mut sum = -lp.beta.clone();
-    for k in 0..lp.n_arms() {
-        if lp.pinned[k] {
-            continue;
-        }
-        sum += &p.x[k];
-        let mut r1 = &lp.a[k] * &p.x[k] * (2.0 * (1.0 + p.l[k])) + &p.nu;
-        for (i, row) in lp.rows[k].iter().enumerate() {
-            r1.axpy(p.mu[k][i], &row.g, 1.0);
-        }
-        res = res.max(r1.amax());
-        for &i in &set.rows[k] {
-            res = res.max(Limited::row_value(&lp.rows[k][i], &p.x[k]).abs());
-        }
-        if set.cap[k] {
-            let c = lp.cap[k].unwrap_or(0.0);
-            res = res.max(((lp.load(k, &p.x[k]) - c) / c).abs());
-        }
-    }
-    res.max(sum.amax())
-}
-
-/// Per-arm scratch of one Newton step, fixed size: at most m constraints are held per arm
-/// (more would make `S` singular, `E` having m columns), padded to m x m.
-#[derive(Debug, Clone)]
-struct ArmStep<D: DimName>
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    /// The arm takes part (not pinned).
-    on: bool,
-    /// Held constraints (rows, then the cap).
-    q: usize,
-    /// `a_k` and `P_k` of the range-space method (module docs).
-    a: OVector<f64, D>,
-    p: OMatrix<f64, D, D>,
-    /// `Y = V E^T` (first q columns; the rest zero).
-    y: OMatrix<f64, D, D>,
-    /// `S^-1` (leading q x q; identity beyond).
-    sinv: OMatrix<f64, D, D>,
-    /// `S^-1 (E u + r23)` (first q entries; the rest zero).
-    y0: OVector<f64, D>,
-}
-
-impl<D: DimName> ArmStep<D>
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    fn new() -> Self {
-        ArmStep {
-            on: false,
-            q: 0,
-            a: OVector::<f64, D>::zeros(),
-            p: OMatrix::<f64, D, D>::zeros(),
-            y: OMatrix::<f64, D, D>::zeros(),
-            sinv: OMatrix::<f64, D, D>::identity(),
-            y0: OVector::<f64, D>::zeros(),
-        }
-    }
-}
-
 /// Scratch space of [`newton`], [`verify`] and [`active_set_loop`], sized by the first solve
 /// of a shape and reused (no allocation after that).
 #[derive(Debug, Clone)]
@@ -192,184 +115,6 @@ where
     fn default() -> Self {
         KktWork { steps: Vec::new(), verdict: Verdict::default() }
     }
-}
-
-/// Newton's method on the KKT equations of `set` from `p` (multipliers of constraints
-/// outside `set` are set to zero first). `target`: residual to reach (scaled units).
-/// Allocation-free once `work` has held N arms.
-pub(crate) fn newton<D: DimName>(
-    lp: &Limited<D>,
-    set: &ActiveSet,
-    p: &mut Point<D>,
-    target: f64,
-    max_steps: usize,
-    work: &mut KktWork<D>,
-) -> (NewtonEnd, usize)
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    let n = lp.n_arms();
-    let m = D::DIM;
-    for k in 0..n {
-        for (i, mu) in p.mu[k].iter_mut().enumerate() {
-            if !set.rows[k].contains(&i) {
-                *mu = 0.0;
-            }
-        }
-        if !set.cap[k] {
-            p.l[k] = 0.0;
-        }
-    }
-    if work.steps.len() < n {
-        work.steps.resize_with(n, ArmStep::new);
-    }
-    let steps = &mut work.steps[..n];
-    let mut best = f64::INFINITY;
-    for step in 0..max_steps {
-        let res = residual(lp, set, p);
-        if !res.is_finite() {
-            return (NewtonEnd::Failed, step);
-        }
-        if res <= target {
-            return (NewtonEnd::Converged, step);
-        }
-        // Stagnation (round-off floor above the target) after the quadratic phase.
-        if step >= 3 && res > 0.5 * best {
-            return if res <= 1e3 * target { (NewtonEnd::Converged, step) } else { (NewtonEnd::Failed, step) };
-        }
-        best = best.min(res);
-        let mut psum = OMatrix::<f64, D, D>::zeros();
-        let mut rhs = -lp.beta.clone();
-        let mut chol = OMatrix::<f64, D, D>::zeros();
-        let mut v = OMatrix::<f64, D, D>::zeros();
-        for k in 0..n {
-            let st = &mut steps[k];
-            st.on = !lp.pinned[k];
-            if !st.on {
-                continue;
-            }
-            rhs += &p.x[k];
-            let u_k = 1.0 + p.l[k];
-            if u_k <= 0.0 {
-                return (NewtonEnd::Failed, step);
-            }
-            // V = H^-1 = Ah^-1 / (2 u_k), from the reduction's inverse.
-            let h = &lp.a[k] * (2.0 * u_k);
-            v.copy_from(&lp.a_inv[k]);
-            v /= 2.0 * u_k;
-            let mut r1 = &h * &p.x[k] + &p.nu;
-            for (i, row) in lp.rows[k].iter().enumerate() {
-                r1.axpy(p.mu[k][i], &row.g, 1.0);
-            }
-            let u = -(&v * &r1);
-            let q = set.rows[k].len() + usize::from(set.cap[k]);
-            st.q = q;
-            if q == 0 {
-                psum += &v;
-                rhs += &u;
-                st.a = u;
-                st.p.copy_from(&v);
-                continue;
-            }
-            if q > m {
-                return (NewtonEnd::Failed, step);
-            }
-            // E (q x m, padded with zero rows) and the held residuals r23.
-            // The q held gradients as the columns of `e` (m x q of E^T; the rest zero) and
-            // the held residuals r23. Every product below touches only the first q columns:
-            // O(q m^2) per arm, not O(m^3).
-            let mut e = OMatrix::<f64, D, D>::zeros();
-            let mut r23 = OVector::<f64, D>::zeros();
-            for (a, &i) in set.rows[k].iter().enumerate() {
-                let row = &lp.rows[k][i];
-                e.set_column(a, &row.g);
-                r23[a] = Limited::row_value(row, &p.x[k]);
-            }
-            if set.cap[k] {
-                let ax = &lp.a[k] * &p.x[k];
-                e.set_column(q - 1, &(ax * 2.0));
-                r23[q - 1] = lp.load(k, &p.x[k]) - lp.cap[k].unwrap_or(0.0);
-            }
-            // Y = V E^T (m x q), S = E Y (q x q, identity beyond).
-            st.y.fill(0.0);
-            let mut s = OMatrix::<f64, D, D>::identity();
-            for a in 0..q {
-                let ya = &v * e.column(a);
-                for b in 0..=a {
-                    let sab = e.column(b).dot(&ya);
-                    s[(a, b)] = sab;
-                    s[(b, a)] = sab;
-                }
-                st.y.set_column(a, &ya);
-            }
-            if !spd::cholesky_into(&s, &mut chol) {
-                return (NewtonEnd::Failed, step);
-            }
-            spd::inverse_from_cholesky_into(&chol, &mut st.sinv);
-            // y0 = S^-1 (E u + r23), a = u - Y y0.
-            let mut eu = r23;
-            for a in 0..q {
-                eu[a] += e.column(a).dot(&u);
-            }
-            st.y0.fill(0.0);
-            for a in 0..q {
-                for b in 0..q {
-                    st.y0[a] += st.sinv[(a, b)] * eu[b];
-                }
-            }
-            st.a = u;
-            for a in 0..q {
-                st.a.axpy(-st.y0[a], &st.y.column(a), 1.0);
-            }
-            // P = V - Y S^-1 Y^T = V - sum_a w_a y_a^T, w = Y S^-1 (a rank-q update);
-            // symmetrised exactly (the Cholesky of the sum reads one triangle).
-            st.p.copy_from(&v);
-            for a in 0..q {
-                let mut w = OVector::<f64, D>::zeros();
-                for b in 0..q {
-                    w.axpy(st.sinv[(b, a)], &st.y.column(b), 1.0);
-                }
-                st.p.ger(-1.0, &w, &st.y.column(a), 1.0);
-            }
-            let pt = st.p.transpose();
-            st.p += pt;
-            st.p *= 0.5;
-            psum += &st.p;
-            rhs += &st.a;
-        }
-        let mut dnu = rhs;
-        if !spd::solve_spd_mut(&psum, &mut dnu) {
-            return (NewtonEnd::Failed, step);
-        }
-        for (k, st) in steps.iter().enumerate() {
-            if !st.on {
-                continue;
-            }
-            p.x[k] += &st.a - &st.p * &dnu;
-            if st.q > 0 {
-                // dy = y0 - S^-1 Y^T dnu (first q entries).
-                let mut ytd = OVector::<f64, D>::zeros();
-                for a in 0..st.q {
-                    ytd[a] = st.y.column(a).dot(&dnu);
-                }
-                let mut dy = st.y0.clone();
-                for a in 0..st.q {
-                    for b in 0..st.q {
-                        dy[a] -= st.sinv[(a, b)] * ytd[b];
-                    }
-                }
-                for (a, &i) in set.rows[k].iter().enumerate() {
-                    p.mu[k][i] += dy[a];
-                }
-                if set.cap[k] {
-                    p.l[k] += dy[st.q - 1];
-                }
-            }
-        }
-        p.nu += dnu;
-    }
-    let res = residual(lp, set, p);
-    if res <= 1e3 * target { (NewtonEnd::Converged, max_steps) } else { (NewtonEnd::Failed, max_steps) }
 }
 
 /// What [`verify`] found: the constraints outside the set that are violated and the held
@@ -462,7 +207,7 @@ where
 {
     let mut steps = 0;
     for pass in 0..max_passes {
-        let (end, s) = newton(lp, set, p, tol.kkt, 30, work);
+        let (end, s) = newton(lp, set, p, tol.kkt, 30, &mut work.steps);
         steps += s;
         if end == NewtonEnd::Failed {
             return None;
@@ -523,6 +268,11 @@ impl<D: DimName> KktWork<D>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
+    /// The per-arm Newton scratch.
+    pub fn steps_mut(&mut self) -> &mut Vec<ArmStep<D>> {
+        &mut self.steps
+    }
+
     /// Size the verdict's lists for every row and cap of `lp` (no allocation later).
     pub fn reserve(&mut self, lp: &Limited<D>) {
         let rows: usize = lp.rows.iter().map(Vec::len).sum();

@@ -1,7 +1,7 @@
-//! [`dual_limited`]: the policies of `dual_limits.rs` (module docs, "Policies"): the cap-only
-
-//! dual first, the warm-started and the heuristic active sets, the interior point, the
-//! canonical final Newton, and the torque-scale answer when the limits cannot hold.
+//! [`dual_limited`]: the policies of `dual_limits.rs` (module docs, "Algorithm"): the warm
+//! start from the previous answers, then the cold route (the cap-only dual, the previous and
+//! the heuristic active sets, the interior point, the canonical final Newton), and the
+//! torque-scale answer when the limits cannot hold.
 
 // Index loops over arms are the clearest form for the block-structured algebra here.
 #![allow(clippy::needless_range_loop)]
@@ -10,7 +10,8 @@ use nalgebra::{DefaultAllocator, DimName, OVector, allocator::Allocator};
 
 use super::data::{Limited, Point, zero_torque_multipliers};
 use super::ipm::{Mode, ipm};
-use super::kkt::{ActiveSet, KktWork, NewtonEnd, Tolerances, active_set_loop, clamp_multipliers, newton};
+use super::kkt::{ActiveSet, KktWork, Tolerances, active_set_loop, clamp_multipliers};
+use super::newton::{NewtonEnd, newton};
 use crate::distributor::dual::{self, Phi};
 use crate::distributor::problem::Problem;
 use crate::distributor::reduced::Reduced;
@@ -27,7 +28,7 @@ pub(crate) struct Warm<D: DimName>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
-    stored: Stored,
+    stored: Stored<D>,
     work: Work<D>,
 }
 
@@ -40,17 +41,61 @@ where
     }
 }
 
-/// The stored active set and its shape.
-#[derive(Debug, Clone, Default)]
-struct Stored {
+/// The stored active set and its shape, and the last answer's point (scaled, with the
+/// scales `phi`, `pi` it is expressed in) for the warm Newton start.
+#[derive(Debug, Clone)]
+struct Stored<D: DimName>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
     joints: Vec<usize>,
     limited: Vec<bool>,
     /// `set` holds the last answer's active set.
     has: bool,
     set: ActiveSet,
+    /// `point` holds the last answer's point (only after an active-set answer, not after
+    /// the fast path).
+    has_point: bool,
+    point: Point<D>,
+    phi: f64,
+    pi: f64,
+    /// The last answer's forces (crate units), the scale reference of the next warm solve.
+    f: Vec<OVector<f64, D>>,
+    /// `prev` holds the answer before `point`, on the same active set and shape (with its
+    /// scales): the warm start extrapolates linearly from the two.
+    has_prev: bool,
+    prev: Point<D>,
+    prev_phi: f64,
+    prev_pi: f64,
 }
 
-impl Stored {
+impl<D: DimName> Default for Stored<D>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    fn default() -> Self {
+        Stored {
+            joints: Vec::new(),
+            limited: Vec::new(),
+            has: false,
+            set: ActiveSet::default(),
+            has_point: false,
+            point: Point::empty(),
+            phi: 1.0,
+            pi: 1.0,
+            f: Vec::new(),
+            has_prev: false,
+            prev: Point::empty(),
+            prev_phi: 1.0,
+            prev_pi: 1.0,
+        }
+    }
+}
+
+impl<D: DimName> Stored<D>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
     fn matches(&self, problem: &Problem) -> bool {
         self.has
             && self.joints.len() == problem.n_arms()
@@ -58,6 +103,7 @@ impl Stored {
             && problem.arms().iter().zip(&self.limited).all(|(a, l)| a.torque_limit.is_some() == *l)
     }
 
+    /// Keep `set` (and no point: the next solve starts cold from the cap-only optimum).
     fn store(&mut self, problem: &Problem, set: &ActiveSet) {
         self.joints.clear();
         self.joints.extend(problem.arms().iter().map(|a| a.joints()));
@@ -65,6 +111,35 @@ impl Stored {
         self.limited.extend(problem.arms().iter().map(|a| a.torque_limit.is_some()));
         self.set.assign(set);
         self.has = true;
+        self.has_point = false;
+        self.has_prev = false;
+    }
+
+    /// Keep `set` and the accepted point `p` of `lp`'s scales (the warm start of the next
+    /// solve of this shape).
+    fn store_point(&mut self, problem: &Problem, set: &ActiveSet, lp: &Limited<D>, p: &Point<D>) {
+        // The point this one follows, when it belongs to the same set (and shape).
+        let same = self.has_point && self.matches(problem) && self.set == *set;
+        if same {
+            std::mem::swap(&mut self.prev, &mut self.point);
+            self.prev_phi = self.phi;
+            self.prev_pi = self.pi;
+        }
+        self.store(problem, set);
+        self.has_prev = same;
+        self.point.assign(p);
+        self.phi = lp.phi;
+        self.pi = lp.pi;
+        p.forces_into(lp, &mut self.f);
+        self.has_point = true;
+    }
+
+    /// A stored point whose set holds at least one constraint: the warm start applies
+    /// (module docs, "Warm start"); after the fast path the cold route is as fast.
+    fn warm_start(&self, problem: &Problem) -> bool {
+        self.has_point
+            && self.matches(problem)
+            && (self.set.rows.iter().any(|r| !r.is_empty()) || self.set.cap.iter().any(|c| *c))
     }
 }
 
@@ -141,18 +216,19 @@ where
 
 /// The exact minimum-power distribution under power caps (39) and torque limits
 /// (THEORY.md "Torque limits and caps together") for a problem with torque limits, into
-/// `sol`; `warm` holds the scratch space and supplies and receives the active set of
-/// consecutive solves (`use_warm` false: cold, the stored set is ignored).
+/// `sol`; `warm` holds the scratch space and supplies and receives the active set and the
+/// answers of consecutive solves (`use_warm` false: cold, what is stored is ignored).
 ///
 /// Writes `optimal` with `f`, `cap_multipliers`, `equality_multiplier`,
 /// `torque_multipliers` (signed, per arm and joint) and `iterations` (Newton steps of the
 /// cap-only dual plus Newton and interior-point steps here); `infeasible` with the cap-only
 /// answer's balanced distribution when the caps alone are infeasible, or with
 /// `torque_scale_needed` and the distribution that minimises the largest `|tau| / limit`
-/// under the caps when the limits are the cause; `iteration_limit` otherwise. Allocates
-/// nothing on the active-set path once `warm` and `sol` have held a problem of this shape
-/// (the cap-only dual of a capped problem allocates on its own; the interior point and the
-/// infeasible answer allocate).
+/// under the caps when the limits are the cause; `iteration_limit` otherwise. A warm answer
+/// carries no `cap_scale_needed` (the cap-only dual that computes it did not run; `run`
+/// computes s* when `report_cap_scale` asks). Allocates nothing on the active-set path once
+/// `warm` and `sol` have held a problem of this shape (the cap-only dual of a capped problem
+/// allocates on its own; the interior point and the infeasible answer allocate).
 pub(crate) fn dual_limited<D: DimName>(
     problem: &Problem,
     r: &Reduced<D>,
@@ -167,6 +243,16 @@ pub(crate) fn dual_limited<D: DimName>(
     let n = r.n_arms();
     let Warm { stored, work } = warm;
     let Work { base, lp, p0, p, pc, set, kkt } = work;
+    let tol = Tolerances::from(settings.tolerance);
+    // Warm start: Newton on the previous set from the previous answer (module docs).
+    if use_warm
+        && stored.warm_start(problem)
+        && let Some(iterations) = warm_solve(problem, r, settings, stored, lp, p, pc, set, kkt, tol)
+    {
+        stored.store_point(problem, set, lp, p);
+        finish(lp, p, problem, iterations, None, &[], sol);
+        return;
+    }
     if problem.has_caps() {
         *base = dual::dual_with(r, settings, ev);
     } else {
@@ -187,7 +273,6 @@ pub(crate) fn dual_limited<D: DimName>(
         sol.torque_multipliers = None;
         return;
     }
-    let tol = Tolerances::from(settings.tolerance);
     lp.rebuild(problem, r, &base.f, settings.tolerance);
     // Fast path: the cap-only optimum already meets every limit.
     if torque_ratio(lp, &base.f) <= 1.0 + tol.feas && lp.pinned_torque_ratio() <= 1.0 + tol.feas {
@@ -256,7 +341,7 @@ pub(crate) fn dual_limited<D: DimName>(
                              failed (degenerate active set); returned the interior-point answer",
                             out.iterations
                         ));
-                        finish(lp, &out.point, problem, iterations, base, sol);
+                        finish(lp, &out.point, problem, iterations, base.cap_scale_needed, &base.notes, sol);
                         sol.notes.extend(notes);
                         return;
                     }
@@ -272,16 +357,62 @@ pub(crate) fn dual_limited<D: DimName>(
     // answer depends only on the problem and the set (warm == cold, bit for bit).
     if !canonical {
         pc.assign(p0);
-        let (end, s) = newton(lp, set, pc, tol.kkt, 30, kkt);
+        let (end, s) = newton(lp, set, pc, tol.kkt, 30, kkt.steps_mut());
         iterations += s;
         if end == NewtonEnd::Converged && kkt.verifies(lp, set, pc, tol) {
             clamp_multipliers(pc);
             std::mem::swap(p, pc);
         }
     }
-    stored.store(problem, set);
-    finish(lp, p, problem, iterations, base, sol);
+    stored.store_point(problem, set, lp, p);
+    finish(lp, p, problem, iterations, base.cap_scale_needed, &base.notes, sol);
     sol.notes.extend(notes);
+}
+
+/// Most active-set passes of a warm solve before it gives up and the cold route runs.
+const WARM_PASSES: usize = 3;
+
+/// The warm solve (module docs, "Warm start"): the problem scaled by the previous answer's
+/// forces, the previous answer's point rescaled to it, then the active-set loop from the
+/// previous set. Returns the Newton steps taken when a set verified (its point in `p`, the
+/// set in `set`); `None` sends the solve down the cold route (pinned arms, which the
+/// cap-only dual reports on, included).
+#[allow(clippy::too_many_arguments)]
+fn warm_solve<D: DimName>(
+    problem: &Problem,
+    r: &Reduced<D>,
+    settings: &Settings,
+    stored: &Stored<D>,
+    lp: &mut Limited<D>,
+    p: &mut Point<D>,
+    scratch: &mut Point<D>,
+    set: &mut ActiveSet,
+    kkt: &mut KktWork<D>,
+    tol: Tolerances,
+) -> Option<usize>
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    lp.rebuild(problem, r, &stored.f, settings.tolerance);
+    if lp.pinned.iter().any(|x| *x) {
+        return None;
+    }
+    p.assign(&stored.point);
+    p.rescale(stored.phi, stored.pi, lp.phi, lp.pi);
+    if stored.has_prev {
+        // Linear extrapolation from the last two answers (a smooth trajectory: the start's
+        // error is second order in the step, one Newton step fewer with held caps).
+        scratch.assign(&stored.prev);
+        scratch.rescale(stored.prev_phi, stored.prev_pi, lp.phi, lp.pi);
+        p.extrapolate_from(scratch);
+    }
+    kkt.reserve(lp);
+    set.reserve(lp);
+    set.assign(&stored.set);
+    for (c, held) in lp.cap.iter().zip(set.cap.iter_mut()) {
+        *held &= c.is_some();
+    }
+    active_set_loop(lp, set, p, tol, WARM_PASSES, kkt).map(|(steps, _)| steps)
 }
 
 /// An optimal answer from a scaled point, into `sol` (buffers reused).
@@ -290,7 +421,8 @@ fn finish<D: DimName>(
     p: &Point<D>,
     problem: &Problem,
     iterations: usize,
-    base: &ReducedSolution<D>,
+    cap_scale_needed: Option<f64>,
+    notes: &[String],
     sol: &mut ReducedSolution<D>,
 ) where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
@@ -306,9 +438,10 @@ fn finish<D: DimName>(
     sol.equality_multiplier = Some(p.nu_crate(lp));
     p.torque_multipliers_into(lp, problem, &mut sol.torque_multipliers);
     sol.iterations = iterations;
-    sol.cap_scale_needed = base.cap_scale_needed;
+    sol.cap_scale_needed = cap_scale_needed;
     sol.torque_scale_needed = None;
-    sol.notes.clone_from(&base.notes);
+    sol.notes.clear();
+    sol.notes.extend_from_slice(notes);
 }
 
 /// No active set passed: decide by the torque scale (module docs, "Infeasible limits").
