@@ -30,6 +30,9 @@ pub enum WarningKind {
     /// MuJoCo's joint-limit constraint was active on an arm joint: a force the distributor
     /// does not know about acted on the arm, so planned and transmitted wrenches differ.
     JointLimit,
+    /// An arm's `torque_limit` exceeds what its motor delivers (the scene's force or control
+    /// range): MuJoCo saturates the motor below the distributor's limit (not about steps).
+    TorqueLimitAboveMotor,
     /// The settle phase is shorter than the welds need to take up the load: under 10 weld
     /// time constants, or the planned-vs-transmitted wrench error of the first
     /// `START_WINDOW_S` of the run above `START_WRENCH_LIMIT`.

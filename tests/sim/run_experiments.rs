@@ -304,3 +304,35 @@ fn real_arm_experiments_meet_the_issue_figures_with_caps_and_torque_limits_bindi
         assert!(s.warnings.is_empty(), "{name}: {:?}", s.warnings);
     }
 }
+
+/// An experiment `torque_limit` above what an arm's motors deliver (tri_arm's UR5e-class
+/// motors: 150 N m on joints 1-3, 28 N m on joints 4-6) is warned before anything else,
+/// naming the arm, the joints and both values; limits at or under the motors' ranges (here
+/// the default: the ranges themselves) are not.
+#[test]
+fn a_torque_limit_above_the_motor_is_warned_with_the_joints() {
+    use coload::experiment::spec::PerJoint;
+    use coload::report::summary::WarningKind;
+    let mut exp = Experiment::load(&experiment("tri_arm_circle")).unwrap_or_else(|e| panic!("{e}"));
+    exp.spec.duration = 0.2;
+    exp.spec.arms.entry("a0".into()).or_default().torque_limit =
+        Some(PerJoint::Each(vec![100.0, 200.0, 150.0, 28.0, 40.0, 28.0]));
+    let dir = out_dir("motor_shortfall");
+    let p = plan(exp, Some(&dir)).unwrap_or_else(|e| panic!("{e}"));
+    let names: Vec<(String, f64, f64)> = p.arms[0].motor_shortfall.iter().map(|m| (m.joint.clone(), m.limit, m.motor)).collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    assert_eq!((names[0].1, names[0].2), (200.0, 150.0));
+    assert_eq!((names[1].1, names[1].2), (40.0, 28.0));
+    assert!(p.arms[1..].iter().all(|a| a.motor_shortfall.is_empty()));
+    let s = run(&p, None, RunOptions::default()).unwrap();
+    let w = &s.warnings[0];
+    assert_eq!(w.kind, WarningKind::TorqueLimitAboveMotor, "{:?}", s.warnings);
+    for part in [format!("a0 `{}` limit 200 > motor 150", names[0].0), format!("a0 `{}` limit 40 > motor 28", names[1].0)] {
+        assert!(w.message.contains(&part), "{} lacks {part}", w.message);
+    }
+    // The default limits are the motors' own: no such warning.
+    let mut exp = Experiment::load(&experiment("tri_arm_circle")).unwrap();
+    exp.spec.duration = 0.2;
+    let p = plan(exp, Some(&out_dir("motor_default"))).unwrap();
+    assert!(p.arms.iter().all(|a| a.motor_shortfall.is_empty()));
+}

@@ -85,7 +85,7 @@ pub(super) fn summarise(s: &Stepper<'_>, early_stop: Option<EarlyStop>, (setup_s
             let PayloadSummary { mass, com, inertia } = PayloadSummary::new(b.mass, &b.com, &b.inertia);
             Belief { mass, com, inertia, scene: PayloadSummary::new(s.mass, &s.com, &s.inertia) }
         }),
-        warnings: tally.warnings(dt, spec.control.settle, weld_time_constant),
+        warnings: motor_warnings(plan).into_iter().chain(tally.warnings(dt, spec.control.settle, weld_time_constant)).collect(),
         tracking: tally.tracking(),
         wrench_agreement: tally.wrench_agreement(),
         model_agreement: if mujoco_model { None } else { tally.model_agreement() },
@@ -97,6 +97,37 @@ pub(super) fn summarise(s: &Stepper<'_>, early_stop: Option<EarlyStop>, (setup_s
         solver: tally.solver(spec.distributor.method.as_str()),
         files: vec!["summary.json".into()],
     }
+}
+
+/// The `torque_limit_above_motor` warning (`MotorShortfall`), when any joint's limit exceeds
+/// its motor.
+fn motor_warnings(plan: &RunPlan) -> Option<crate::report::warnings::Warning> {
+    use crate::report::warnings::{Warning, WarningKind};
+    let joints: Vec<String> = plan
+        .arms
+        .iter()
+        .flat_map(|a| {
+            a.motor_shortfall.iter().map(move |m| {
+                // Six significant digits, trailing zeros dropped (`150`, `28.5`).
+                let v = |x: f64| {
+                    let s = crate::report::table::significant(x, 6, 0);
+                    if s.contains('.') && !s.contains('e') { s.trim_end_matches('0').trim_end_matches('.').to_owned() } else { s }
+                };
+                format!("{} `{}` limit {} > motor {}", a.name, m.joint, v(m.limit), v(m.motor))
+            })
+        })
+        .collect();
+    (!joints.is_empty()).then(|| Warning {
+        kind: WarningKind::TorqueLimitAboveMotor,
+        steps: 0,
+        message: format!(
+            "torque_limit above what the motor delivers (scene force/control range, N m): {}; MuJoCo saturates the motor there, below \
+             the distributor's limit, so a planned torque past the motor is not applied (counted as actuator_clamped); lower \
+             arms.<arm>.torque_limit to the motor's range (or leave it out: the motors' ranges are the default), or raise the \
+             motor's forcerange in the scene",
+            joints.join(", ")
+        ),
+    })
 }
 
 #[cfg(test)]

@@ -76,6 +76,33 @@ pub struct ArmPlan {
     pub weight: Option<Vec<f64>>,
     /// One drive per joint.
     pub drives: Vec<Drive>,
+    /// Joints whose `torque_limit` exceeds what their motor delivers (`MotorShortfall`).
+    pub motor_shortfall: Vec<MotorShortfall>,
+}
+
+/// A joint whose experiment `torque_limit` exceeds the symmetric torque its motor delivers
+/// (`Drive::symmetric_torque`): MuJoCo saturates the motor below the distributor's limit, so
+/// the planned torque may not be applied (the run warns, `torque_limit_above_motor`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotorShortfall {
+    /// The joint's name in the scene.
+    pub joint: String,
+    /// The distributor's limit (N m or N).
+    pub limit: f64,
+    /// What the motor delivers both ways (N m or N).
+    pub motor: f64,
+}
+
+impl Drive {
+    /// The largest joint torque the motor delivers in both directions (N m or N):
+    /// `min(-lo, hi)` of `scale * range` (0 when the range does not contain 0 inside it);
+    /// `None` when unlimited.
+    pub fn symmetric_torque(&self) -> Option<f64> {
+        self.range.map(|(lo, hi)| {
+            let (a, b) = (self.scale * lo, self.scale * hi);
+            (-a.min(b)).min(a.max(b)).max(0.0)
+        })
+    }
 }
 
 /// Everything the loop needs that comes from the experiment and the scene together.
@@ -216,7 +243,16 @@ pub fn plan_cached(exp: Experiment, out: Option<&Path>, cache: Option<&SetupCach
         let torque_limit = expand("torque_limit", &s.torque_limit)?.or(scene_limit);
         let weight = expand("weight", &s.weight)?;
         let drives = a.actuators.iter().map(|&id| drive(model, &file, id)).collect::<Result<Vec<_>, _>>()?;
-        arms.push(ArmPlan { name: a.name.clone(), power_cap: s.power_cap, torque_limit, weight, drives });
+        let motor_shortfall = torque_limit.as_ref().map_or_else(Vec::new, |lim| {
+            lim.iter()
+                .zip(&drives)
+                .zip(&a.joint_names)
+                .filter_map(|((&limit, d), joint)| {
+                    d.symmetric_torque().filter(|&motor| limit > motor * (1.0 + 1e-9)).map(|motor| MotorShortfall { joint: joint.clone(), limit, motor })
+                })
+                .collect()
+        });
+        arms.push(ArmPlan { name: a.name.clone(), power_cap: s.power_cap, torque_limit, weight, drives, motor_shortfall });
     }
     // The native model and the object beliefs.
     let mut native = native::build_scene(model).map_err(|source| SetupError::Native { file: file.clone(), source })?;
