@@ -105,10 +105,13 @@ where
                 *d = s * s2;
             }
         }
+        // (Products with reciprocals here and below: a division costs 5-20 times a product,
+        // and this runs on every control step.)
+        let inv_s2 = 1.0 / s2;
         self.a_inv.resize_with(n, OMatrix::<f64, D, D>::zeros);
         for (dst, src) in self.a_inv.iter_mut().zip(&r.a_inv) {
             for (d, s) in dst.as_mut_slice().iter_mut().zip(src.as_slice()) {
-                *d = s / s2;
+                *d = s * inv_s2;
             }
         }
         self.beta.copy_from(&r.alpha);
@@ -140,13 +143,16 @@ where
                     rows.resize_with(2 * lim.len(), blank);
                     for (j, ((col, (&t, &dj)), pair)) in jac.chunks_exact(m).zip(lim.iter().zip(d.iter())).zip(rows.chunks_exact_mut(2)).enumerate() {
                         let [up, lo] = pair else { continue };
+                        let inv_t = 1.0 / t;
+                        let scale = phi * inv_t;
                         for ((gu, gl), x) in up.g.iter_mut().zip(lo.g.iter_mut()).zip(col) {
-                            let v = x * phi / t;
+                            let v = x * scale;
                             *gu = v;
                             *gl = -v;
                         }
-                        (up.b0, up.joint, up.upper) = (-dj / t, j, true);
-                        (lo.b0, lo.joint, lo.upper) = (dj / t, j, false);
+                        let b = dj * inv_t;
+                        (up.b0, up.joint, up.upper) = (-b, j, true);
+                        (lo.b0, lo.joint, lo.upper) = (b, j, false);
                     }
                     limit.extend(lim.iter().copied());
                 }

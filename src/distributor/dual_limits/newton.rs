@@ -43,6 +43,8 @@ where
     on: bool,
     /// Held constraints (rows, then the cap).
     q: usize,
+    /// `1 / (2 u_k)`, `V = c Ah_k^-1` (set by the step).
+    c: f64,
     /// `Ah_k x_k`, `r1_k` and the held residuals `r23_k` of the first pass.
     ax: OVector<f64, D>,
     r1: OVector<f64, D>,
@@ -65,6 +67,7 @@ where
         ArmStep {
             on: false,
             q: 0,
+            c: 0.0,
             ax: OVector::<f64, D>::zeros(),
             r1: OVector::<f64, D>::zeros(),
             r23: OVector::<f64, D>::zeros(),
@@ -203,6 +206,7 @@ where
         }
         // V = Ah^-1 / (2 u_k), from the reduction's inverse; u = -V r1.
         let c = 0.5 / u_k;
+        st.c = c;
         let ainv = &lp.a_inv[k];
         mat_vec(ainv, &st.r1, &mut u);
         u *= -c;
@@ -274,7 +278,7 @@ where
             continue;
         }
         // dx = a - V dnu + Y z, z = S^-1 Y^T dnu; dy = y0 - z (first q entries).
-        let c = 0.5 / (1.0 + p.l[k]);
+        let c = st.c;
         mat_vec(&lp.a_inv[k], &dnu, &mut col);
         let x = &mut p.x[k];
         *x += &st.a;
