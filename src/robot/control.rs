@@ -38,8 +38,9 @@
 //! keeps the term out of the task: `J qddot` is the same for every `d` and `k_l`. Square arms
 //! (n_k = m) have no null space; both are ignored.
 
-use nalgebra::{Const, DimMin, SMatrix, SVector, Vector6};
+use nalgebra::Vector6;
 
+use super::lu::Lu;
 use super::math::pose_error;
 use super::{Pose, RigidMotion};
 
@@ -87,18 +88,14 @@ pub struct SingularJacobian {
 /// Pivot ratio below which a Jacobian counts as singular.
 pub const MIN_PIVOT_RATIO: f64 = 1e-10;
 
-/// Solve the M x M system `a x = b` in place (`b` becomes `x`) by nalgebra's LU with partial
-/// pivoting, on the stack. Fails when the pivot ratio (smallest over largest `|U_ii|`) is below
-/// [`MIN_PIVOT_RATIO`], NaN included.
-fn lu_solve<const M: usize>(a: SMatrix<f64, M, M>, b: &mut SVector<f64, M>) -> Result<(), SingularJacobian>
-where
-    Const<M>: DimMin<Const<M>, Output = Const<M>>,
-{
-    let lu = a.lu();
-    let u = lu.u();
+/// Solve the M x M system `a x = b` in place (`b` becomes `x`) by LU with partial pivoting
+/// on the stack (`robot::lu`: nalgebra's operations, bit for bit). Fails when the pivot ratio
+/// (smallest over largest `|U_ii|`) is below [`MIN_PIVOT_RATIO`], NaN included.
+fn lu_solve<const M: usize>(a: [[f64; M]; M], b: &mut [f64; M]) -> Result<(), SingularJacobian> {
+    let lu = Lu::new(a);
     let (mut pmin, mut pmax) = (f64::INFINITY, 0.0f64);
     for i in 0..M {
-        let p = u[(i, i)].abs();
+        let p = lu.pivot(i).abs();
         if p == 0.0 || !p.is_finite() {
             return Err(SingularJacobian { pivot_ratio: 0.0 });
         }
@@ -226,25 +223,22 @@ fn arm_joint_acceleration<const M: usize>(
     rhs: &[f64],
     z: &impl Fn(usize) -> f64,
     out: &mut [f64],
-) -> Result<(), SingularJacobian>
-where
-    Const<M>: DimMin<Const<M>, Output = Const<M>>,
-{
+) -> Result<(), SingularJacobian> {
     if n == M {
-        let mut b = SVector::<f64, M>::from_column_slice(rhs);
-        lu_solve(SMatrix::<f64, M, M>::from_fn(jac), &mut b)?;
-        out.copy_from_slice(b.as_slice());
+        let mut b: [f64; M] = std::array::from_fn(|r| rhs[r]);
+        lu_solve(std::array::from_fn(|r| std::array::from_fn(|c| jac(r, c))), &mut b)?;
+        out.copy_from_slice(&b);
         return Ok(());
     }
     // Redundant: x = J^T y + z with (J J^T) y = rhs - J z. This equals
     // J^+ rhs + (I - J^+ J) z.
-    let mut a = SMatrix::<f64, M, M>::zeros();
-    let mut b = SVector::<f64, M>::zeros();
+    let mut a = [[0.0; M]; M];
+    let mut b = [0.0; M];
     for r in 0..M {
         for c in 0..=r {
             let s: f64 = (0..n).map(|i| jac(r, i) * jac(c, i)).sum();
-            a[(r, c)] = s;
-            a[(c, r)] = s;
+            a[r][c] = s;
+            a[c][r] = s;
         }
         let jz: f64 = (0..n).map(|i| jac(r, i) * z(i)).sum();
         b[r] = rhs[r] - jz;

@@ -38,11 +38,21 @@ fn six(lin: &Vector3<f64>, ang: &Vector3<f64>) -> Vector6<f64> {
 fn rotate_about_coordinate_axis(r: &mut Matrix3<f64>, k: usize, angle: f64) {
     let (s, c) = angle.sin_cos();
     let d = 1.0 - (1.0 - c);
-    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+    // `(a, b) = (k+1, k+2) mod 3` as constants (no division, no bounds checks).
+    match k {
+        0 => mix_columns::<1, 2>(r, d, s),
+        1 => mix_columns::<2, 0>(r, d, s),
+        _ => mix_columns::<0, 1>(r, d, s),
+    }
+}
+
+/// Columns `A`, `B` of `r` become `r_A d + r_B s` and `r_B d - r_A s`.
+#[inline(always)]
+fn mix_columns<const A: usize, const B: usize>(r: &mut Matrix3<f64>, d: f64, s: f64) {
     for i in 0..3 {
-        let (ra, rb) = (r[(i, a)], r[(i, b)]);
-        r[(i, a)] = ra * d + rb * s;
-        r[(i, b)] = rb * d - ra * s;
+        let (ra, rb) = (r[(i, A)], r[(i, B)]);
+        r[(i, A)] = ra * d + rb * s;
+        r[(i, B)] = rb * d - ra * s;
     }
 }
 

@@ -22,6 +22,7 @@ pub(crate) mod dynamics;
 pub(crate) mod error;
 pub(crate) mod ik;
 pub(crate) mod kinematics;
+pub(crate) mod lu;
 pub mod math;
 pub(crate) mod model;
 pub(crate) mod object;

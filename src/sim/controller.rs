@@ -208,9 +208,16 @@ impl Controller {
             let (jac, full) = (t.jacobian.as_mut_slice(), t.full.as_slice());
             for (r, &row) in rows.iter().enumerate() {
                 rhs[r] = accel[row] - jdqd[row];
-                // Column-major: `jacobian` is m x n, `full` 6 x n.
-                for c in 0..arm.dof() {
-                    jac[c * m + r] = full[c * 6 + row];
+            }
+            if m == 6 {
+                // All six rows, in order: the same column-major layout.
+                jac.copy_from_slice(full);
+            } else {
+                for (r, &row) in rows.iter().enumerate() {
+                    // Column-major: `jacobian` is m x n, `full` 6 x n.
+                    for c in 0..arm.dof() {
+                        jac[c * m + r] = full[c * 6 + row];
+                    }
                 }
             }
             null_space_acceleration(&t.q, &t.qd, &t.ranges, self.null_damping, self.limit_gain, &mut t.null);
