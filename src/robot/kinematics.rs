@@ -126,17 +126,17 @@ impl Arm {
         self.check_state(st, 1)?;
         let mut v = Motion::zero();
         let mut b = Motion::zero();
-        let mut dof = 0;
-        for (li, link) in self.links().iter().enumerate() {
-            for _ in &link.joints {
-                let sd = v.cross_motion(&st.s[dof]);
-                st.sdot[dof] = sd;
-                v.add_scaled(&st.s[dof], qd[dof]);
-                b.add_scaled(&sd, qd[dof]);
-                dof += 1;
+        // The dofs in order, link by link (iterators: no index checks in the loop).
+        let mut dofs = st.s.iter().zip(st.sdot.iter_mut()).zip(qd);
+        for ((link, vel), bias) in self.links().iter().zip(st.vel.iter_mut()).zip(st.bias_acc.iter_mut()) {
+            for ((s, sdot), &qdj) in dofs.by_ref().take(link.joints.len()) {
+                let sd = v.cross_motion(s);
+                *sdot = sd;
+                v.add_scaled(s, qdj);
+                b.add_scaled(&sd, qdj);
             }
-            st.vel[li] = v;
-            st.bias_acc[li] = b;
+            *vel = v;
+            *bias = b;
         }
         st.qd.copy_from_slice(qd);
         st.stage = 2;

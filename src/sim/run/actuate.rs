@@ -23,7 +23,7 @@ pub(super) const CLAMP_TOLERANCE: f64 = 1e-9;
 /// silently replace by zero (`mjWARN_BADCTRL`): nothing is written then, and the run stops.
 pub(super) fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVector<f64>], clamped: &mut [bool]) -> Result<bool, String> {
     for (p, tau) in plan.arms.iter().zip(torques) {
-        for (j, (drv, &x)) in p.drives.iter().zip(tau.iter()).enumerate() {
+        for (j, (drv, &x)) in p.drives.iter().zip(tau.as_slice()).enumerate() {
             let u = x / drv.scale;
             if u.is_nan() || u.abs() > mjMAXVAL {
                 return Err(format!(
@@ -38,7 +38,7 @@ pub(super) fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torque
     let ctrl = data.ctrl_mut();
     for ((p, tau), c) in plan.arms.iter().zip(torques).zip(clamped.iter_mut()) {
         *c = false;
-        for (drv, &x) in p.drives.iter().zip(tau.iter()) {
+        for (drv, &x) in p.drives.iter().zip(tau.as_slice()) {
             let mut u = x / drv.scale;
             if let Some((lo, hi)) = drv.range {
                 let v = u.clamp(lo, hi);
