@@ -23,7 +23,8 @@
 //! minimum of ten samples plus warm-up per entry would take minutes on the larger rings.
 //!
 //! Environment: `COLOAD_BENCH_ARMS` (default `3,16,64`), `COLOAD_BENCH_SECONDS` (simulated
-//! seconds per run, default 2), `COLOAD_BENCH_ROUNDS` (default 5), `COLOAD_BENCH_CLOCK`
+//! seconds per run, default 2), `COLOAD_BENCH_ROUNDS` (default 5), `COLOAD_BENCH_RATE_HZ` (the
+//! measurement ticks' `record.rate_hz`, default 100, the experiments' default), `COLOAD_BENCH_CLOCK`
 //! (`wall`, the default, or `thread`: this thread's CPU time, Linux `CLOCK_THREAD_CPUTIME_ID`;
 //! on a shared machine with more runnable threads than cores the wall clock also counts the
 //! time other processes held the core, which differs between entries and rounds, the thread
@@ -94,9 +95,9 @@ fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
 }
 
 /// The experiment of the harness entry on `scene` (a file name in `dir`).
-fn ring_plan(dir: &Path, scene: &str, seconds: f64) -> RunPlan {
+fn ring_plan(dir: &Path, scene: &str, seconds: f64, rate_hz: f64) -> RunPlan {
     let text = format!(
-        "name: bench_ring\nscene: {scene}\nduration: {seconds}\nseed: 1\narms:\n  all:\n    power_cap: 3000.0\n\
+        "name: bench_ring\nscene: {scene}\nduration: {seconds}\nseed: 1\nrecord:\n  rate_hz: {rate_hz}\narms:\n  all:\n    power_cap: 3000.0\n\
          trajectory:\n  type: lissajous\n  amplitude: [0.04, 0.04, 0.05]\n  frequency_hz: [0.25, 0.5, 0.25]\n  phase_deg: [0, 0, 90]\n  ramp: 2.0\n  \
          orientation: {{axis: [1, 0, 0], amplitude_deg: 4.0, period: 4.0}}\ndistributor:\n  method: dual\n"
     );
@@ -169,6 +170,7 @@ fn main() {
     let seconds: f64 = env_or("COLOAD_BENCH_SECONDS", 2.0);
     let rounds: usize = env_or("COLOAD_BENCH_ROUNDS", 5);
     let object_last = std::env::var("COLOAD_BENCH_OBJECT_LAST").is_ok_and(|v| v == "1");
+    let rate_hz: f64 = env_or("COLOAD_BENCH_RATE_HZ", 100.0);
     let clock = Clock::from_env();
     let dir: PathBuf = std::env::temp_dir().join(format!("coload_bench_ring_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -178,7 +180,7 @@ fn main() {
             let xml = ring_scene(n).expect("ring");
             let file = format!("ring_{n}.xml");
             std::fs::write(dir.join(&file), &xml).unwrap();
-            let plan = ring_plan(&dir, &file, seconds);
+            let plan = ring_plan(&dir, &file, seconds, rate_hz);
             let settle = (plan.experiment.spec.control.settle / plan.dt).round() as usize;
             let model = MjModel::from_xml_string(&xml).unwrap();
             let last = object_last.then(|| MjModel::from_xml_string(&with_object_last(&xml).expect("generated text")).unwrap());

@@ -234,6 +234,7 @@ fn arm_joint_acceleration<const M: usize>(
     // J^+ rhs + (I - J^+ J) z.
     let mut a = [[0.0; M]; M];
     let mut b = [0.0; M];
+    #[allow(clippy::needless_range_loop)] // `a` is filled symmetrically: rows and columns by index
     for r in 0..M {
         for c in 0..=r {
             let s: f64 = (0..n).map(|i| jac(r, i) * jac(c, i)).sum();
