@@ -38,11 +38,21 @@ fn six(lin: &Vector3<f64>, ang: &Vector3<f64>) -> Vector6<f64> {
 fn rotate_about_coordinate_axis(r: &mut Matrix3<f64>, k: usize, angle: f64) {
     let (s, c) = angle.sin_cos();
     let d = 1.0 - (1.0 - c);
-    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+    // `(a, b) = (k+1, k+2) mod 3` as constants (no division, no bounds checks).
+    match k {
+        0 => mix_columns::<1, 2>(r, d, s),
+        1 => mix_columns::<2, 0>(r, d, s),
+        _ => mix_columns::<0, 1>(r, d, s),
+    }
+}
+
+/// Columns `A`, `B` of `r` become `r_A d + r_B s` and `r_B d - r_A s`.
+#[inline(always)]
+fn mix_columns<const A: usize, const B: usize>(r: &mut Matrix3<f64>, d: f64, s: f64) {
     for i in 0..3 {
-        let (ra, rb) = (r[(i, a)], r[(i, b)]);
-        r[(i, a)] = ra * d + rb * s;
-        r[(i, b)] = rb * d - ra * s;
+        let (ra, rb) = (r[(i, A)], r[(i, B)]);
+        r[(i, A)] = ra * d + rb * s;
+        r[(i, B)] = rb * d - ra * s;
     }
 }
 
@@ -116,17 +126,17 @@ impl Arm {
         self.check_state(st, 1)?;
         let mut v = Motion::zero();
         let mut b = Motion::zero();
-        let mut dof = 0;
-        for (li, link) in self.links().iter().enumerate() {
-            for _ in &link.joints {
-                let sd = v.cross_motion(&st.s[dof]);
-                st.sdot[dof] = sd;
-                v.add_scaled(&st.s[dof], qd[dof]);
-                b.add_scaled(&sd, qd[dof]);
-                dof += 1;
+        // The dofs in order, link by link (iterators: no index checks in the loop).
+        let mut dofs = st.s.iter().zip(st.sdot.iter_mut()).zip(qd);
+        for ((link, vel), bias) in self.links().iter().zip(st.vel.iter_mut()).zip(st.bias_acc.iter_mut()) {
+            for ((s, sdot), &qdj) in dofs.by_ref().take(link.joints.len()) {
+                let sd = v.cross_motion(s);
+                *sdot = sd;
+                v.add_scaled(s, qdj);
+                b.add_scaled(&sd, qdj);
             }
-            st.vel[li] = v;
-            st.bias_acc[li] = b;
+            *vel = v;
+            *bias = b;
         }
         st.qd.copy_from_slice(qd);
         st.stage = 2;
