@@ -198,6 +198,26 @@ where
     s
 }
 
+/// [`torque_ratio`] from the raw problem, without the scaled problem: the largest
+/// `|tau_k,j| / t_k,j` over limited joints with `tau_k = C_k + J_k^T (f_k - o_k)` (21) at the
+/// crate's forces `f` (zero for pinned arms, so their `tau_k = d_k` counts too). The fast
+/// path's test, which then builds nothing.
+fn raw_torque_ratio<D: DimName>(problem: &Problem, r: &Reduced<D>, f: &[OVector<f64, D>]) -> f64
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let m = D::DIM;
+    let mut s: f64 = 0.0;
+    for ((arm, fk), o) in problem.arms().iter().zip(f).zip(&r.offset) {
+        let Some(lim) = &arm.torque_limit else { continue };
+        for (col, (b, t)) in arm.jacobian.as_slice().chunks_exact(m).zip(arm.bias.iter().zip(lim.iter())) {
+            let tau: f64 = b + col.iter().zip(fk.iter().zip(o.iter())).map(|(j, (x, y))| j * (x - y)).sum::<f64>();
+            s = s.max(tau.abs() / t);
+        }
+    }
+    s
+}
+
 /// `dst = src` for the fields a solver sets, reusing `dst`'s buffers (the torque
 /// multipliers are left to the caller).
 fn copy_solution<D: DimName>(dst: &mut ReducedSolution<D>, src: &ReducedSolution<D>)
@@ -273,15 +293,15 @@ pub(crate) fn dual_limited<D: DimName>(
         sol.torque_multipliers = None;
         return;
     }
-    lp.rebuild(problem, r, &base.f, settings.tolerance);
-    // Fast path: the cap-only optimum already meets every limit.
-    if torque_ratio(lp, &base.f) <= 1.0 + tol.feas && lp.pinned_torque_ratio() <= 1.0 + tol.feas {
+    // Fast path: the cap-only optimum already meets every limit (tested on the raw data).
+    if raw_torque_ratio(problem, r, &base.f) <= 1.0 + tol.feas {
         copy_solution(sol, base);
         zero_torque_multipliers(problem, &mut sol.torque_multipliers);
         set.clear(n);
         stored.store(problem, set);
         return;
     }
+    lp.rebuild(problem, r, &base.f, settings.tolerance);
     p0.set_from_forces(lp, &base.f, base.equality_multiplier.as_ref(), &base.cap_multipliers);
     // Room for every row in every list, once per shape: set changes never allocate.
     kkt.reserve(lp);
@@ -502,4 +522,30 @@ fn infeasible_or_failed<D: DimName>(
         ));
     }
     *out_sol = sol;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::distributor::random::limited_problem;
+    use nalgebra::U6;
+
+    /// The fast path's test on the raw data equals the scaled problem's, on random problems
+    /// with binding and slack limits, at the unconstrained optimum.
+    #[test]
+    fn raw_torque_ratio_matches_the_scaled_rows() {
+        let mut checked = 0;
+        for seed in 1..20 {
+            let p = limited_problem(4, seed, false, true).unwrap();
+            let mut r = Reduced::<U6>::empty();
+            r.rebuild(&p, 1e6).unwrap();
+            let f = closed_form::unconstrained(&r).f;
+            let mut lp = Limited::empty();
+            lp.rebuild(&p, &r, &f, 1e-10);
+            let (raw, scaled) = (raw_torque_ratio(&p, &r, &f), torque_ratio(&lp, &f));
+            assert!((raw - scaled).abs() <= 1e-12 * scaled.max(1.0), "seed {seed}: {raw} vs {scaled}");
+            checked += usize::from(scaled > 1.0);
+        }
+        assert!(checked >= 10, "limits bind at the unconstrained optimum on only {checked} of 19");
+    }
 }
