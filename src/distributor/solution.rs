@@ -5,6 +5,9 @@
 use std::borrow::Cow;
 use std::sync::Arc;
 
+mod names;
+use names::{active_name, write_active_name};
+
 use nalgebra::{DMatrix, DVector, DefaultAllocator, DimName, OVector, allocator::Allocator};
 use serde::{Serialize, Serializer};
 
@@ -181,36 +184,6 @@ impl Distribution {
     pub fn active_name(&self, a: &Active) -> String {
         active_name(&self.arms, a)
     }
-}
-
-fn active_name(arms: &[String], a: &Active) -> String {
-    let mut s = String::new();
-    write_active_name(arms, a, &mut s);
-    s
-}
-
-/// Append the name of `a` (`a0:power`, `a1:j3:upper`, ...) to `out`.
-/// (Pieces pushed directly: `write!` costs about 3x as much, on every control step.)
-fn write_active_name(arms: &[String], a: &Active, out: &mut String) {
-    let (arm, joint, side) = match a {
-        Active::PowerCap { arm } => (*arm, None, ":power"),
-        Active::TorqueUpper { arm, joint } => (*arm, Some(*joint), ":upper"),
-        Active::TorqueLower { arm, joint } => (*arm, Some(*joint), ":lower"),
-    };
-    out.push_str(&arms[arm]);
-    if let Some(j) = joint {
-        out.push_str(":j");
-        push_decimal(out, j);
-    }
-    out.push_str(side);
-}
-
-/// Append the decimal digits of `v`.
-fn push_decimal(out: &mut String, v: usize) {
-    if v >= 10 {
-        push_decimal(out, v / 10);
-    }
-    out.push(char::from(b'0' + (v % 10) as u8));
 }
 
 fn columns<S: Serializer>(m: &DMatrix<f64>, s: S) -> Result<S::Ok, S::Error> {
@@ -528,26 +501,4 @@ pub(crate) fn no_answer_into(
     out.solve_time_ns = 0;
     out.notes.clear();
     out.notes.extend(notes.drain(..).map(Cow::Owned));
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn active_names_match_format() {
-        let arms: Vec<String> = vec!["a0".into(), "left_arm".into()];
-        for joint in [0, 7, 9, 10, 42, 100, 12345] {
-            for arm in 0..2 {
-                let cases = [
-                    (Active::PowerCap { arm }, format!("{}:power", arms[arm])),
-                    (Active::TorqueUpper { arm, joint }, format!("{}:j{joint}:upper", arms[arm])),
-                    (Active::TorqueLower { arm, joint }, format!("{}:j{joint}:lower", arms[arm])),
-                ];
-                for (a, want) in cases {
-                    assert_eq!(active_name(&arms, &a), want);
-                }
-            }
-        }
-    }
 }
