@@ -23,7 +23,8 @@
 //! minimum of ten samples plus warm-up per entry would take minutes on the larger rings.
 //!
 //! Environment: `COLOAD_BENCH_ARMS` (default `3,16,64`), `COLOAD_BENCH_SECONDS` (simulated
-//! seconds per run, default 2), `COLOAD_BENCH_ROUNDS` (default 5), `COLOAD_BENCH_RATE_HZ` (the
+//! seconds per run, default 2), `COLOAD_BENCH_ROUNDS` (default 5), `COLOAD_BENCH_MODEL` (the
+//! controller's `control.model`: `native`, the default, or `mujoco`), `COLOAD_BENCH_RATE_HZ` (the
 //! measurement ticks' `record.rate_hz`, default 100, the experiments' default), `COLOAD_BENCH_CLOCK`
 //! (`wall`, the default, or `thread`: this thread's CPU time, Linux `CLOCK_THREAD_CPUTIME_ID`;
 //! on a shared machine with more runnable threads than cores the wall clock also counts the
@@ -99,7 +100,8 @@ fn ring_plan(dir: &Path, scene: &str, seconds: f64, rate_hz: f64) -> RunPlan {
     let text = format!(
         "name: bench_ring\nscene: {scene}\nduration: {seconds}\nseed: 1\nrecord:\n  rate_hz: {rate_hz}\narms:\n  all:\n    power_cap: 3000.0\n\
          trajectory:\n  type: lissajous\n  amplitude: [0.04, 0.04, 0.05]\n  frequency_hz: [0.25, 0.5, 0.25]\n  phase_deg: [0, 0, 90]\n  ramp: 2.0\n  \
-         orientation: {{axis: [1, 0, 0], amplitude_deg: 4.0, period: 4.0}}\ndistributor:\n  method: dual\n"
+         orientation: {{axis: [1, 0, 0], amplitude_deg: 4.0, period: 4.0}}\ndistributor:\n  method: dual\ncontrol:\n  model: {model}\n",
+        model = std::env::var("COLOAD_BENCH_MODEL").unwrap_or_else(|_| "native".into())
     );
     let exp = Experiment::parse(&dir.join("bench_ring.yaml"), text).expect("experiment");
     plan(exp, Some(&dir.join("out"))).expect("plan")

@@ -21,7 +21,10 @@
 //! - `Plot!solve_time`: `/distribution.solve_time_us` (us) and `.solve_time_median_us`, the
 //!   median so far (it settles at the run's median);
 //! - `Plot!tracking`: `/object.position_error_m` (m) and `.orientation_error_rad` (rad);
-//! - `Plot!validation`: `/validation.wrench_rel_error` and `.object_wrench_rel_error`.
+//! - `Plot!validation`: `/validation.wrench_rel_error` and `.object_wrench_rel_error`;
+//! - `Plot!joint_limits`: `/distribution.joints_at_limit_count`, the arm joints whose
+//!   MuJoCo joint-limit constraint pushes at the tick (the names are in `.joints_at_limit`):
+//!   nonzero explains planned-vs-transmitted wrench errors (the `joint_limit` warning).
 //!
 //! Panel titles are written three ways: `title` (older files), `foxglovePanelTitle`
 //! (Foxglove) and `lichtblickPanelTitle` (Lichtblick); each viewer reads its own key. A
@@ -33,11 +36,12 @@ use serde_json::{Value, json};
 pub const ARMS_PER_PLOT: usize = 4;
 
 /// Panel id and title of every plot that does not depend on the arms, in layout order.
-pub const PLOT_TITLES: [(&str, &str); 4] = [
+pub const PLOT_TITLES: [(&str, &str); 5] = [
     ("Plot!cap_scale", "Cap scale needed s* (over 1: caps infeasible)"),
     ("Plot!solve_time", "log10 solve time (us) and its median"),
     ("Plot!tracking", "log10 tracking error (m, rad)"),
     ("Plot!validation", "log10 relative residuals (wrench, model vs MuJoCo)"),
+    ("Plot!joint_limits", "Joints at a range limit (MuJoCo's limit constraint active)"),
 ];
 
 /// Colour of the reference lines (the cap at 1).
@@ -181,6 +185,7 @@ pub fn layout_for(arms: &[LayoutArm]) -> Value {
         vec![series("/distribution.solve_time_us.@log10", "solve"), series("/distribution.solve_time_median_us.@log10", "median")],
         vec![series("/object.position_error_m.@log10", "pos (m)"), series("/object.orientation_error_rad.@log10", "rot (rad)")],
         vec![series("/validation.wrench_rel_error.@log10", "wrench"), series("/validation.object_wrench_rel_error.@log10", "w_obj")],
+        vec![series("/distribution.joints_at_limit_count", "joints")],
     ];
     let mut plots = arm_plots(arms);
     for ((id, title), p) in PLOT_TITLES.iter().zip(fixed) {

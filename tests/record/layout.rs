@@ -32,6 +32,7 @@ fn three_arms_get_one_utilisation_and_one_power_plot() {
     assert_eq!(paths(&l, "Plot!solve_time"), ["/distribution.solve_time_us.@log10", "/distribution.solve_time_median_us.@log10"]);
     assert_eq!(paths(&l, "Plot!tracking"), ["/object.position_error_m.@log10", "/object.orientation_error_rad.@log10"]);
     assert_eq!(paths(&l, "Plot!validation"), ["/validation.wrench_rel_error.@log10", "/validation.object_wrench_rel_error.@log10"]);
+    assert_eq!(paths(&l, "Plot!joint_limits"), ["/distribution.joints_at_limit_count"]);
     assert_eq!(plots(&l).len(), 2 + PLOT_TITLES.len());
     // Named arms (not only aK) are taken as given.
     let odd = layout(&["left".to_string(), "right".to_string(), "top".to_string()]);

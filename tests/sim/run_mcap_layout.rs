@@ -123,7 +123,7 @@ fn every_layout_path_resolves_in_the_runs_recording() {
     let own = json_file(&dir.join("layout.json"));
     assert_eq!(own, json_file(&root().join("foxglove/layout.json")), "tri_arm's layout is the shipped one");
     // tri_arm's arms are capped and carry their motors' torque limits (the scene's force ranges).
-    assert_eq!(check_layout(&own, &r, true), 3 + 3 + 3 + 1 + 2 + 2 + 2);
+    assert_eq!(check_layout(&own, &r, true), 3 + 3 + 3 + 1 + 2 + 2 + 2 + 1);
     let summary = json_file(&dir.join("summary.json"));
     let files: Vec<&str> = summary["files"].as_array().unwrap().iter().map(|f| f.as_str().unwrap()).collect();
     assert!(files.contains(&"layout.json") && files.contains(&"run.mcap"), "{files:?}");
@@ -137,14 +137,14 @@ fn every_layout_path_resolves_in_the_runs_recording() {
     let r = read(&dir.join("run.mcap"));
     let own = json_file(&dir.join("layout.json"));
     assert!(own["configById"]["Plot!utilisation_2"].is_object(), "eight arms: two groups");
-    assert_eq!(check_layout(&own, &r, false), 8 + 8 + 8 + 1 + 2 + 2 + 2);
+    assert_eq!(check_layout(&own, &r, false), 8 + 8 + 8 + 1 + 2 + 2 + 2 + 1);
 
     // Torque limits on every arm: the torque-utilisation plot, with data.
     let dir = run("tri_arm_torque_limited", "layout_torque", 0.2, &[]);
     let r = read(&dir.join("run.mcap"));
     let own = json_file(&dir.join("layout.json"));
     assert!(own["configById"]["Plot!torque_utilisation"].is_object(), "limited arms: a torque plot");
-    assert_eq!(check_layout(&own, &r, true), 3 + 3 + 3 + 1 + 2 + 2 + 2);
+    assert_eq!(check_layout(&own, &r, true), 3 + 3 + 3 + 1 + 2 + 2 + 2 + 1);
 }
 
 /// Lichtblick's "High frequency topics detected" warning fires for a topic whose
