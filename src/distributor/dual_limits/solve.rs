@@ -182,26 +182,9 @@ where
 /// their round-off floor near 1e-9).
 const IPM_EPS: f64 = 1e-8;
 
-/// Largest `|tau_k,j| / t_k,j` over limited joints at the crate's forces `f`.
-fn torque_ratio<D: DimName>(lp: &Limited<D>, f: &[OVector<f64, D>]) -> f64
-where
-    DefaultAllocator: Allocator<D, D> + Allocator<D>,
-{
-    let mut s: f64 = 0.0;
-    for k in 0..lp.n_arms() {
-        // tau_j / t_j = (phi / t_j) J[.., j] . (f / phi) + d_j / t_j = g . x - b0.
-        let x = &f[k] / lp.phi;
-        for row in lp.rows[k].iter().filter(|r| r.upper) {
-            s = s.max((row.g.dot(&x) - row.b0).abs());
-        }
-    }
-    s
-}
-
-/// [`torque_ratio`] from the raw problem, without the scaled problem: the largest
-/// `|tau_k,j| / t_k,j` over limited joints with `tau_k = C_k + J_k^T (f_k - o_k)` (21) at the
-/// crate's forces `f` (zero for pinned arms, so their `tau_k = d_k` counts too). The fast
-/// path's test, which then builds nothing.
+/// The largest `|tau_k,j| / t_k,j` over limited joints with `tau_k = C_k + J_k^T (f_k - o_k)`
+/// (21) at the crate's forces `f` (zero for pinned arms, so their `tau_k = d_k` counts too),
+/// from the raw problem: the fast path's test needs no scaled problem.
 fn raw_torque_ratio<D: DimName>(problem: &Problem, r: &Reduced<D>, f: &[OVector<f64, D>]) -> f64
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
@@ -496,7 +479,7 @@ fn infeasible_or_failed<D: DimName>(
     }
     // The scale the returned point needs (achievable: the limits scaled by it hold there;
     // the minimum to the solver's accuracy).
-    let s_tau = torque_ratio(lp, &f).max(lp.pinned_torque_ratio());
+    let s_tau = raw_torque_ratio(problem, r, &f);
     let mut sol = ReducedSolution::optimal(f);
     sol.iterations = iterations;
     sol.cap_scale_needed = base.cap_scale_needed;
@@ -529,6 +512,22 @@ mod tests {
     use super::*;
     use crate::distributor::random::limited_problem;
     use nalgebra::U6;
+
+    /// The oracle: the same ratio from the scaled problem's rows (`g . x - b0`).
+    fn torque_ratio<D: DimName>(lp: &Limited<D>, f: &[OVector<f64, D>]) -> f64
+    where
+        DefaultAllocator: Allocator<D, D> + Allocator<D>,
+    {
+        let mut s: f64 = 0.0;
+        for k in 0..lp.n_arms() {
+            // tau_j / t_j = (phi / t_j) J[.., j] . (f / phi) + d_j / t_j = g . x - b0.
+            let x = &f[k] / lp.phi;
+            for row in lp.rows[k].iter().filter(|r| r.upper) {
+                s = s.max((row.g.dot(&x) - row.b0).abs());
+            }
+        }
+        s
+    }
 
     /// The fast path's test on the raw data equals the scaled problem's, on random problems
     /// with binding and slack limits, at the unconstrained optimum.
