@@ -106,12 +106,7 @@ pub const TITLE: u32 = 20;
 /// A tick label: at most 6 significant digits, without trailing zeros (`250`, `0.05`,
 /// `1.5e-7`).
 pub fn tick(v: &f64) -> String {
-    let s = super::table::num(Some(*v), 6);
-    let trim = |m: &str| if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.').to_owned() } else { m.to_owned() };
-    match s.split_once('e') {
-        Some((mantissa, exp)) => format!("{}e{exp}", trim(mantissa)),
-        None => trim(&s),
-    }
+    super::table::trimmed(*v, 6)
 }
 
 #[cfg(test)]

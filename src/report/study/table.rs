@@ -26,6 +26,17 @@ pub fn num(x: Option<f64>, sig: usize) -> String {
     format!("{x:.decimals$}")
 }
 
+/// [`num`] of a number without trailing zeros (`250`, `0.05`, `1.5e-7`): at most `sig`
+/// significant digits.
+pub fn trimmed(x: f64, sig: usize) -> String {
+    let s = num(Some(x), sig);
+    let trim = |m: &str| if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.').to_owned() } else { m.to_owned() };
+    match s.split_once('e') {
+        Some((mantissa, exp)) => format!("{}e{exp}", trim(mantissa)),
+        None => trim(&s),
+    }
+}
+
 fn md_escape(s: &str) -> String {
     s.replace('|', "\\|")
 }

@@ -109,10 +109,7 @@ fn motor_warnings(plan: &RunPlan) -> Option<crate::report::warnings::Warning> {
         .flat_map(|a| {
             a.motor_shortfall.iter().map(move |m| {
                 // Six significant digits, trailing zeros dropped (`150`, `28.5`).
-                let v = |x: f64| {
-                    let s = crate::report::table::significant(x, 6, 0);
-                    if s.contains('.') && !s.contains('e') { s.trim_end_matches('0').trim_end_matches('.').to_owned() } else { s }
-                };
+                let v = |x: f64| crate::report::study::table::trimmed(x, 6);
                 format!("{} `{}` limit {} > motor {}", a.name, m.joint, v(m.limit), v(m.motor))
             })
         })
