@@ -149,47 +149,29 @@ fn bench(c: &mut Criterion) {
     };
     for n in sizes {
         let steps = trajectory(n, true);
-        g.bench_with_input(BenchmarkId::new("capped/dual_cold", n), &steps, |b, s| {
-            cycle(b, s, |p| distribute(p, Method::Dual, &settings).unwrap().total_power)
-        });
-        let mut warm = Distributor::new(settings.clone()).unwrap();
-        g.bench_with_input(BenchmarkId::new("capped/dual_warm", n), &steps, |b, s| {
-            cycle(b, s, |p| warm.solve(p, Method::Dual).unwrap().total_power)
-        });
-        let mut looped = Distributor::new(loop_settings.clone()).unwrap();
-        g.bench_with_input(BenchmarkId::new("capped/dual_warm_loop", n), &steps, |b, s| {
-            cycle(b, s, |p| looped.solve(p, Method::Dual).unwrap().total_power)
-        });
+        dual_cases(&mut g, "capped", n, &steps, &settings, &loop_settings);
         let mut socp = Distributor::new(settings.clone()).unwrap();
         g.bench_with_input(BenchmarkId::new("capped/socp", n), &steps, |b, s| {
             cycle(b, s, |p| socp.solve(p, Method::Socp).unwrap().total_power)
         });
-        // Reference: the same steps without the limits (the cap-only dual), warm.
-        let free: Vec<Problem> = steps.iter().map(without_limits).collect();
-        let mut plain = Distributor::new(settings.clone()).unwrap();
-        g.bench_with_input(BenchmarkId::new("capped/dual_no_limits", n), &free, |b, s| {
-            cycle(b, s, |p| plain.solve(p, Method::Dual).unwrap().total_power)
-        });
         let boxed = trajectory(n, false);
-        g.bench_with_input(BenchmarkId::new("box/dual_cold", n), &boxed, |b, s| {
-            cycle(b, s, |p| distribute(p, Method::Dual, &settings).unwrap().total_power)
-        });
-        let mut warm = Distributor::new(settings.clone()).unwrap();
-        g.bench_with_input(BenchmarkId::new("box/dual_warm", n), &boxed, |b, s| {
-            cycle(b, s, |p| warm.solve(p, Method::Dual).unwrap().total_power)
-        });
-        let mut looped = Distributor::new(loop_settings.clone()).unwrap();
-        g.bench_with_input(BenchmarkId::new("box/dual_warm_loop", n), &boxed, |b, s| {
-            cycle(b, s, |p| looped.solve(p, Method::Dual).unwrap().total_power)
-        });
-        let free: Vec<Problem> = boxed.iter().map(without_limits).collect();
-        let mut plain = Distributor::new(settings.clone()).unwrap();
-        g.bench_with_input(BenchmarkId::new("box/dual_no_limits", n), &free, |b, s| {
-            cycle(b, s, |p| plain.solve(p, Method::Dual).unwrap().total_power)
-        });
+        dual_cases(&mut g, "box", n, &boxed, &settings, &loop_settings);
         osqp_case(&mut g, n, &boxed);
     }
     g.finish();
+}
+
+/// The `dual` cases of one group (`capped` or `box`) on `steps`: `dual_cold` (one-shot),
+/// `dual_warm` (one `Distributor`, default settings), `dual_warm_loop` (the loop's settings)
+/// and `dual_no_limits` (the same steps without limits, warm; the reference).
+fn dual_cases(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, group: &str, n: usize, steps: &[Problem], settings: &Settings, loop_settings: &Settings) {
+    let id = |case: &str| BenchmarkId::new(format!("{group}/{case}"), n);
+    g.bench_with_input(id("dual_cold"), steps, |b, s| cycle(b, s, |p| distribute(p, Method::Dual, settings).unwrap().total_power));
+    let free: Vec<Problem> = steps.iter().map(without_limits).collect();
+    for (case, st, s) in [("dual_warm", settings, steps), ("dual_warm_loop", loop_settings, steps), ("dual_no_limits", settings, &free[..])] {
+        let mut solver = Distributor::new(st.clone()).unwrap();
+        g.bench_with_input(id(case), s, |b, s| cycle(b, s, |p| solver.solve(p, Method::Dual).unwrap().total_power));
+    }
 }
 
 #[cfg(not(feature = "bench-osqp"))]

@@ -37,6 +37,11 @@ fn verdicts(claims: &Value) -> Vec<String> {
     claims["claims"].as_array().unwrap().iter().map(|c| c["verdict"].as_str().unwrap().to_owned()).collect()
 }
 
+/// Each claim's `checked` count, in order.
+fn checked_counts(claims: &Value) -> Vec<u64> {
+    claims["claims"].as_array().unwrap().iter().map(|c| c["checked"].as_u64().unwrap()).collect()
+}
+
 /// The id of the point with `method`.
 fn id_of(out: &Path, method: &str) -> String {
     let s = study_json(out);
@@ -81,7 +86,7 @@ fn claims_hold_on_a_small_sweep_and_the_differences_are_the_series() {
     let out = small();
     let claims = read_json(&out.join("claims.json"));
     assert_eq!(verdicts(&claims), ["held", "held", "held", "held"], "{claims:#}");
-    let checked: Vec<u64> = claims["claims"].as_array().unwrap().iter().map(|c| c["checked"].as_u64().unwrap()).collect();
+    let checked = checked_counts(&claims);
     // The motors' force ranges (150 / 28 N m) are every arm's default torque limits; they never
     // bind here, so paper stays in the comparisons.
     assert_eq!(checked, [2, 3, 3, 2], "2 comparisons (socp, paper against dual), 3 capped runs, 3 pairs, 2 limited dual/socp runs");
@@ -178,7 +183,7 @@ fn shortened_caps_study_holds_its_four_claims() {
     let out = sweep_shortened("caps_vs_unconstrained", 0.6, "caps_short");
     let claims = read_json(&out.join("claims.json"));
     assert_eq!(verdicts(&claims), ["held", "held", "held", "held"], "{claims:#}");
-    let checked: Vec<u64> = claims["claims"].as_array().unwrap().iter().map(|c| c["checked"].as_u64().unwrap()).collect();
+    let checked = checked_counts(&claims);
     // 6 caps: paper and socp against dual at each; 18 capped runs; 18 pairs; the dual and socp
     // runs (12) with the motors' default limits, less those with infeasible caps (named, not
     // checked).
@@ -202,7 +207,7 @@ fn shortened_torque_limits_study_holds_four_claims_without_paper_in_the_comparis
     let out = torque_study();
     let claims = read_json(&out.join("claims.json"));
     assert_eq!(verdicts(&claims), ["held", "held", "held", "held"], "{claims:#}");
-    let checked: Vec<u64> = claims["claims"].as_array().unwrap().iter().map(|c| c["checked"].as_u64().unwrap()).collect();
+    let checked = checked_counts(&claims);
     // 2 caps: socp against dual at each (paper left out); 6 capped runs; 6 pairs; 4 limited
     // dual/socp runs.
     assert_eq!(checked, [2, 6, 6, 4], "{claims:#}");
