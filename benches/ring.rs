@@ -4,9 +4,13 @@
 //! For each ring of N arms (`scene_gen::ring_scene(N)`: N UR5e-class arms, an N kg disk, 1 ms
 //! steps) and each round, interleaved so that a shared machine's drift hits every entry alike:
 //!
-//! - `bare`: keyframe `grasp`, then `mj_step` with constant controls (the holding torques of
-//!   the harness's first step) for as many steps as the harness takes (settle + run): what
-//!   MuJoCo alone costs for the scene;
+//! - `bare`: keyframe `grasp`, then `mj_step` replaying the harness's controls of every step
+//!   (settle + run; captured once, untimed, through `RunOptions::on_step`): MuJoCo alone on the
+//!   same simulation, step for step (the bench checks that the replay ends in the harness's
+//!   final state bit for bit), so the ratio counts the harness's own work only;
+//! - `bare_held`: the same loop with constant controls (the holding torques of the harness's
+//!   first step), the bench's `bare` before 2026-12-22: MuJoCo on a scene that barely moves,
+//!   whose constraint solver converges in fewer iterations than on the harness's motion;
 //! - `harness`: `coload run` of a Lissajous lift (`experiments/ring8_lift.yaml`'s motion,
 //!   `dual`, recording off; the plan, with its reach check, is made once, outside the timing);
 //! - `bare_object_last` (with `COLOAD_BENCH_OBJECT_LAST=1`): `bare` on the same ring with the
@@ -14,7 +18,8 @@
 //!   before 2026-12-17.
 //!
 //! It prints the median over rounds of the wall time per step (us), the real-time factor
-//! (simulated over wall time), the harness over the bare loop, and the per-step cost of the
+//! (simulated over wall time), the harness over the bare loop (replayed controls; and over the
+//! held-controls loop), and the per-step cost of the
 //! largest ring over the smallest. Targets (issue 12): 64 arms at 1x real time or faster,
 //! 64/3 per-step ratio at most 25, harness/bare at most 1.3 at 3, 16 and 64 arms.
 //!
@@ -38,8 +43,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use coload::experiment::Experiment;
-use coload::report::summary::RunSummary;
-use coload::sim::run::{Due, Observer, ObserverError, RunOptions, RunPlan, Tick, plan, run};
+use coload::sim::run::{RunOptions, RunPlan, plan, run};
 use coload::sim::scene_gen::{ring_scene, with_object_last};
 use mujoco_rs::prelude::*;
 
@@ -107,35 +111,45 @@ fn ring_plan(dir: &Path, scene: &str, seconds: f64, rate_hz: f64) -> RunPlan {
     plan(exp, Some(&dir.join("out"))).expect("plan")
 }
 
-/// The controls of the harness's first step (the holding torques).
-fn holding_torques(p: &RunPlan) -> Vec<f64> {
-    struct Grab(Vec<f64>);
-    impl Observer for Grab {
-        fn start(&mut self, _: &RunPlan, _: &MjData<Box<MjModel>>) -> Result<(), ObserverError> {
-            Ok(())
-        }
-        fn tick(&mut self, t: &Tick<'_>) -> Result<(), ObserverError> {
-            if self.0.is_empty() {
-                self.0 = t.ctrl.to_vec();
-            }
-            Ok(())
-        }
-        fn visual(&mut self, _: f64, _: &MjData<Box<MjModel>>, _: Due) -> Result<(), ObserverError> {
-            Ok(())
-        }
-        fn finish(&mut self, _: &RunSummary) -> Result<Vec<String>, ObserverError> {
-            Ok(Vec::new())
-        }
-    }
-    let mut g = Grab(Vec::new());
-    let mut one = plan(p.experiment.clone(), Some(&p.out_dir)).expect("plan");
-    one.steps = 1;
-    run(&one, Some(&mut g as &mut dyn Observer), RunOptions::default()).expect("one step");
-    g.0
+/// The controls of every step of a run of `p` (settle included; `nu` per step, in order) and
+/// its final `qpos`, through `RunOptions::on_step`.
+fn captured_controls(p: &RunPlan) -> (Vec<f64>, Vec<f64>) {
+    use std::sync::{Arc, Mutex};
+    let log = Arc::new(Mutex::new((Vec::new(), Vec::new())));
+    let sink = Arc::clone(&log);
+    let opts = RunOptions {
+        on_step: Some(Box::new(move |d: &MjData<Box<MjModel>>| {
+            let mut g = sink.lock().unwrap();
+            g.0.extend_from_slice(d.ctrl());
+            g.1.clear();
+            g.1.extend_from_slice(d.qpos());
+        })),
+        ..RunOptions::default()
+    };
+    let s = run(p, None, opts).expect("capture run");
+    assert_eq!(s.steps, p.steps, "the capture run stopped early: {:?}", s.status);
+    let mut g = log.lock().unwrap();
+    std::mem::take(&mut *g)
 }
 
-/// Seconds (of `clock`) of `steps` bare `mj_step` from keyframe `key` with controls `ctrl`.
-fn bare(clock: Clock, model: &MjModel, key: usize, ctrl: &[f64], steps: usize) -> f64 {
+/// Seconds (of `clock`) of bare `mj_step` from keyframe `key`, one step per `nu` controls of
+/// `ctrl` (`nu` = the model's); the final `qpos` is returned too.
+fn bare(clock: Clock, model: &MjModel, key: usize, ctrl: &[f64]) -> (f64, Vec<f64>) {
+    let mut data = model.make_data();
+    data.reset_keyframe(key).unwrap();
+    let nu = model.nu() as usize;
+    let t0 = clock.now();
+    for u in ctrl.chunks_exact(nu) {
+        data.ctrl_mut().copy_from_slice(u);
+        data.step();
+    }
+    let t = clock.now() - t0;
+    (t, black_box(data.qpos().to_vec()))
+}
+
+/// Seconds (of `clock`) of `steps` bare `mj_step` from keyframe `key` with the constant
+/// controls `ctrl`.
+fn bare_held(clock: Clock, model: &MjModel, key: usize, ctrl: &[f64], steps: usize) -> f64 {
     let mut data = model.make_data();
     data.reset_keyframe(key).unwrap();
     data.ctrl_mut().copy_from_slice(ctrl);
@@ -162,8 +176,12 @@ struct Entry {
     model: MjModel,
     last: Option<MjModel>,
     key: usize,
+    /// Every step's controls (settle + run), and the run's final `qpos`.
+    ctrl: Vec<f64>,
+    final_qpos: Vec<f64>,
     hold: Vec<f64>,
-    times: [Vec<f64>; 3],
+    /// bare, harness, bare_held, bare_object_last.
+    times: [Vec<f64>; 4],
 }
 
 fn main() {
@@ -186,34 +204,43 @@ fn main() {
             let settle = (plan.experiment.spec.control.settle / plan.dt).round() as usize;
             let model = MjModel::from_xml_string(&xml).unwrap();
             let last = object_last.then(|| MjModel::from_xml_string(&with_object_last(&xml).expect("generated text")).unwrap());
-            let hold = holding_torques(&plan);
-            Entry { arms: n, nv: model.nv() as usize, steps: plan.steps + settle, dt: plan.dt, key: plan.scene.layout().grasp_key, plan, model, last, hold, times: Default::default() }
+            let (ctrl, final_qpos) = captured_controls(&plan);
+            let nu = model.nu() as usize;
+            assert_eq!(ctrl.len(), (plan.steps + settle) * nu, "one control vector a step");
+            let hold = ctrl[..nu].to_vec();
+            Entry { arms: n, nv: model.nv() as usize, steps: plan.steps + settle, dt: plan.dt, key: plan.scene.layout().grasp_key, plan, model, last, ctrl, final_qpos, hold, times: Default::default() }
         })
         .collect();
     eprintln!("ring bench: arms {arms:?}, {seconds} s simulated per run, {rounds} rounds, {clock:?} clock");
     for r in 0..rounds {
         for e in &mut entries {
-            let t = bare(clock, &e.model, e.key, &e.hold, e.steps);
+            let (t, q) = bare(clock, &e.model, e.key, &e.ctrl);
             e.times[0].push(t);
+            assert!(q == e.final_qpos, "{} arms: the bare replay did not end in the harness's final state", e.arms);
             let t0 = clock.now();
             let s = run(&e.plan, None, RunOptions::default()).expect("run");
             e.times[1].push(clock.now() - t0);
             assert_eq!(s.steps, e.plan.steps, "the run stopped early: {:?}", s.status);
+            e.times[2].push(bare_held(clock, &e.model, e.key, &e.hold, e.steps));
             if let Some(last) = &e.last {
-                e.times[2].push(bare(clock, last, e.key, &e.hold, e.steps));
+                e.times[3].push(bare_held(clock, last, e.key, &e.hold, e.steps));
             }
         }
         eprintln!("round {} of {rounds} done", r + 1);
     }
-    println!("| arms | nv | bare us/step | harness us/step | harness real-time factor | harness / bare |{}", if object_last { " bare, object last, us/step |" } else { "" });
-    println!("|---|---|---|---|---|---|{}", if object_last { "---|" } else { "" });
+    println!(
+        "| arms | nv | bare us/step | harness us/step | harness real-time factor | harness / bare | bare, held controls, us/step | harness / bare held |{}",
+        if object_last { " bare held, object last, us/step |" } else { "" }
+    );
+    println!("|---|---|---|---|---|---|---|---|{}", if object_last { "---|" } else { "" });
     let mut per_step = Vec::new();
     for e in &mut entries {
         let n = e.steps as f64;
         let b = median(&mut e.times[0]) / n * 1e6;
         let h = median(&mut e.times[1]) / n * 1e6;
-        let last = if object_last { format!(" {:.1} |", median(&mut e.times[2]) / n * 1e6) } else { String::new() };
-        println!("| {} | {} | {b:.1} | {h:.1} | {:.2} | {:.2} |{last}", e.arms, e.nv, e.dt * 1e6 / h, h / b);
+        let held = median(&mut e.times[2]) / n * 1e6;
+        let last = if object_last { format!(" {:.1} |", median(&mut e.times[3]) / n * 1e6) } else { String::new() };
+        println!("| {} | {} | {b:.1} | {h:.1} | {:.2} | {:.2} | {held:.1} | {:.2} |{last}", e.arms, e.nv, e.dt * 1e6 / h, h / b, h / held);
         per_step.push((e.arms, b, h));
     }
     if let (Some(&(n0, b0, h0)), Some(&(n1, b1, h1))) = (per_step.first(), per_step.last())

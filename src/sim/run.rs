@@ -152,6 +152,9 @@ pub trait Observer {
     fn finish(&mut self, summary: &RunSummary) -> Result<Vec<String>, ObserverError>;
 }
 
+/// A [`RunOptions::on_step`] hook: sees the simulation's data after each step.
+pub type StepHook = Box<dyn FnMut(&MjData<Box<MjModel>>) + Send>;
+
 /// Options of [`run`] that are not in the experiment.
 #[derive(Default)]
 pub struct RunOptions {
@@ -160,6 +163,11 @@ pub struct RunOptions {
     pub interrupt: Option<Arc<AtomicUsize>>,
     /// Called with (step, total) about every 1 % of the run.
     pub progress: Option<Box<dyn FnMut(usize, usize) + Send>>,
+    /// Called after every step that did not stop the run, settle steps included, with the
+    /// simulation's data after `mj_step2` (`ctrl` holds the step's controls, `qpos`/`qvel` the
+    /// next state): for probes and replays, e.g. `benches/ring.rs` replays a run's controls in a
+    /// bare `mj_step` loop. Not called for the step that stopped a run.
+    pub on_step: Option<StepHook>,
 }
 
 /// The name of signal `sig` for a message.
@@ -262,6 +270,8 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         }
         if let Err(why) = s.step(Phase::Settle, None) {
             early_stop = Some(why);
+        } else if let Some(f) = opts.on_step.as_mut() {
+            f(&s.data);
         }
     }
     s.data.set_time(0.0);
@@ -280,6 +290,9 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         if let Err(why) = s.step(Phase::Run(step), observer.as_deref_mut()) {
             early_stop = Some(why);
             break;
+        }
+        if let Some(f) = opts.on_step.as_mut() {
+            f(&s.data);
         }
         if step % progress_every == 0
             && let Some(p) = opts.progress.as_mut()

@@ -247,7 +247,7 @@ fn run_point(s: &Prepared, folder: &StudyFolder, cache: &SetupCache, shard: Shar
         Ok(pl) => pl,
         Err(e) => return fail(e.to_string()),
     };
-    let run = match run_in_folder(&planned, RunOptions { interrupt, progress: None }) {
+    let run = match run_in_folder(&planned, RunOptions { interrupt, progress: None, on_step: None }) {
         Ok(r) => r,
         Err(e) => return fail(e.to_string()),
     };

@@ -12,6 +12,7 @@ mod oracle_terms;
 mod oracle_welds;
 mod reach;
 mod run_accounting;
+mod run_hook;
 mod run_experiments;
 mod run_mcap;
 mod run_mcap_layout;

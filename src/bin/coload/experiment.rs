@@ -36,7 +36,7 @@ pub(crate) fn run_experiment(
         let b = bar.clone();
         Box::new(move |i: usize, _n: usize| b.set_position(i as u64)) as Box<dyn FnMut(usize, usize) + Send>
     });
-    let done = run_in_folder(&plan, RunOptions { interrupt: Some(caught_signal.clone()), progress })?;
+    let done = run_in_folder(&plan, RunOptions { interrupt: Some(caught_signal.clone()), progress, on_step: None })?;
     bar.finish_and_clear();
     // The figures are printed whatever happened to the summary file.
     let summary = &done.summary;
