@@ -14,7 +14,7 @@
 //! - [`weld_wrenches`]: the wrench `F_k` each weld actually transmits to the object in a running
 //!   simulation, from its `efc_force` rows (`sum_k F_k = w_obj`).
 
-use mujoco_rs::mujoco_c::{mj_jac, mj_jacDot, mjtConstraint, mjtDisableBit, mjtEnableBit, mjtJoint};
+use mujoco_rs::mujoco_c::{mj_jac, mj_jacDot, mj_mulM, mjtConstraint, mjtDisableBit, mjtEnableBit, mjtJoint};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -92,8 +92,11 @@ pub struct Oracle {
     /// `mj_jac` and `mj_jacDot` outputs (`jacp`, `jacr`, `jdotp`, `jdotr`; 3 x nv each), reused
     /// for every arm: allocating them per arm made an evaluation O(N nv), i.e. O(N^2).
     jac: [Vec<f64>; 4],
-    /// The buffers of [`Oracle::evaluate_terms`].
+    /// The buffers of [`Oracle::evaluate_terms`] and [`Oracle::step_terms`].
     terms: OracleTerms,
+    /// [`Oracle::step_terms`]: `M qacc` and `qfrc_inverse` (nv each).
+    ma: Vec<f64>,
+    qfrc: Vec<f64>,
 }
 
 impl Oracle {
@@ -112,7 +115,15 @@ impl Oracle {
         let file = scene.file.clone();
         let data = MjData::try_new(model).map_err(|e| OracleError::Allocation { file: file.clone(), reason: e.to_string() })?;
         let nv = scene.layout().nv;
-        Ok(Oracle { file, layout: scene.layout().clone(), data, jac: std::array::from_fn(|_| vec![0.0; 3 * nv]), terms: OracleTerms::default() })
+        Ok(Oracle {
+            file,
+            layout: scene.layout().clone(),
+            data,
+            jac: std::array::from_fn(|_| vec![0.0; 3 * nv]),
+            terms: OracleTerms::default(),
+            ma: vec![0.0; nv],
+            qfrc: vec![0.0; nv],
+        })
     }
 
     /// The scene layout this oracle evaluates.
@@ -163,27 +174,56 @@ impl Oracle {
     /// As [`Oracle::evaluate`].
     pub fn evaluate_terms(&mut self, qpos: &[f64], qvel: &[f64], qacc: &[f64]) -> Result<&OracleTerms, OracleError> {
         self.inverse_at(qpos, qvel, qacc)?;
-        let object_wrench = self.object_block(self.data.qfrc_inverse());
-        let (model, data, lay, out) = (self.data.model(), &self.data, &self.layout, &mut self.terms);
-        let (m, na) = (lay.task.dim(), lay.arms.len());
-        out.jacobians.resize_with(na, || DMatrix::zeros(0, 0));
-        out.biases.resize_with(na, || DVector::zeros(0));
-        let o = data.xpos()[lay.object.body];
-        for ((arm, jac), bias) in lay.arms.iter().zip(&mut out.jacobians).zip(&mut out.biases) {
-            let n = arm.dof_adr.len();
-            if jac.shape() != (m, n) {
-                *jac = DMatrix::zeros(m, n);
-            }
-            chain_jacobian(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, jac);
-            if bias.len() != n {
-                *bias = DVector::zeros(n);
-            }
-            for (b, &d) in bias.iter_mut().zip(&arm.dof_adr) {
-                *b = data.qfrc_inverse()[d];
-            }
+        let data = &self.data;
+        fill_terms(&self.layout, data.model(), data, data.qfrc_inverse(), &mut self.terms);
+        Ok(&self.terms)
+    }
+
+    /// [`Oracle::evaluate_terms`] read from a running simulation's own `data` (of this scene's
+    /// model, equality on) between `mj_step1` and `mj_step2`, where its position and velocity
+    /// stages (`cdof`, `subtree_com`, `qM`, `qfrc_bias`, `qfrc_passive`) are those of its `qpos`
+    /// and `qvel`: `mj_inverse`'s acceleration stage with no constraint row (engine_inverse.c:
+    /// `qfrc_bias + (M qacc - qfrc_passive - 0)`), on the quantities the simulation computed,
+    /// instead of the position and velocity passes on the oracle's own data. The same numbers
+    /// as [`Oracle::evaluate_terms`] at `(qpos, qvel, qacc)`, bit for bit
+    /// (tests/sim/oracle_terms.rs), for a recorded tick at a fraction of the cost; `data` is
+    /// only read.
+    ///
+    /// # Errors
+    /// [`OracleError::ModelMismatch`] for data of another model; [`OracleError::Length`] or
+    /// [`OracleError::NonFinite`] for a bad `qacc` (MuJoCo never sees it).
+    pub fn step_terms<M: ModelType>(&mut self, data: &MjData<M>, qacc: &[f64]) -> Result<&OracleTerms, OracleError> {
+        let lay = &self.layout;
+        let model = data.model();
+        let sizes = [(model.nq() as usize, lay.nq), (model.nv() as usize, lay.nv), (model.nbody() as usize, lay.nbody)];
+        if sizes.iter().any(|(a, b)| a != b) {
+            return Err(OracleError::ModelMismatch { file: self.file.clone(), reason: format!("(nq, nv, nbody) differ: {sizes:?}") });
         }
-        out.object_wrench = object_wrench;
-        Ok(out)
+        let nv = lay.nv;
+        if qacc.len() != nv {
+            return Err(OracleError::Length { file: self.file.clone(), what: "qacc", expected: nv, got: qacc.len() });
+        }
+        if let Some(index) = qacc.iter().position(|x| !x.is_finite()) {
+            let j = model.dof_jntid()[index] as usize;
+            return Err(OracleError::NonFinite { file: self.file.clone(), what: "qacc", index, joint: obj_name(model, MjtObjBase::mjOBJ_JOINT, j) });
+        }
+        let nv = model.nv() as usize;
+        // SAFETY: model and data belong together (sizes checked); `ma` and `qacc` hold nv
+        // entries; mj_mulM reads `qM` (built by mj_step1's position stage).
+        unsafe { mj_mulM(model.ffi(), data.ffi(), self.ma.as_mut_ptr(), qacc.as_ptr()) };
+        let (bias, passive) = (data.qfrc_bias(), data.qfrc_passive());
+        for i in 0..nv {
+            // mj_inverseSkip's sum: the bias (mj_rne without acceleration, as mj_fwdVelocity's
+            // qfrc_bias) plus M qacc - qfrc_passive - qfrc_constraint, the last 0 (no rows).
+            self.qfrc[i] = bias[i] + (self.ma[i] - passive[i] - 0.0);
+        }
+        fill_terms(lay, model, data, &self.qfrc, &mut self.terms);
+        Ok(&self.terms)
+    }
+
+    /// The terms of the last [`Oracle::evaluate_terms`] or [`Oracle::step_terms`].
+    pub fn terms(&self) -> &OracleTerms {
+        &self.terms
     }
 
     /// Validate the state, set it and run `mj_inverse`.
@@ -197,18 +237,9 @@ impl Oracle {
     }
 
     /// The object's block (m) of the generalised vector `v` (nv; `qfrc_inverse`, `qvel` or
-    /// `qacc`) in our conventions at the evaluated state: a free joint's `[linear (world);
-    /// angular (body)]` rotated to the world frame (the same map for forces and motions),
-    /// restricted to the task rows; planar: the three joints' entries.
+    /// `qacc`) in our conventions at the evaluated state ([`object_block`]).
     fn object_block(&self, v: &[f64]) -> DVector<f64> {
-        let lay = &self.layout;
-        match &lay.object.joints {
-            ObjectJoints::Free { dof_adr, .. } => {
-                let rot = bridge::mat3_from_mj(&self.data.xmat()[lay.object.body]);
-                lay.task.select(&bridge::free_qfrc_to_wrench(&v[*dof_adr..*dof_adr + 6], &rot))
-            }
-            ObjectJoints::Planar { dof_adr, .. } => DVector::from_iterator(3, dof_adr.iter().map(|&d| v[d])),
-        }
+        object_block(&self.layout, &self.data.xmat()[self.layout.object.body], v)
     }
 
     /// The oracle's MuJoCo data at the last [`Oracle::evaluate`] (equality, contacts, limits and
@@ -263,6 +294,44 @@ impl Oracle {
         }
         Ok(())
     }
+}
+
+/// The object's block (m) of the generalised vector `v` (nv; `qfrc_inverse`, `qvel` or `qacc`)
+/// in our conventions, `xmat` the object body's rotation (MuJoCo's row-major 3 x 3): a free
+/// joint's `[linear (world); angular (body)]` rotated to the world frame (the same map for
+/// forces and motions), restricted to the task rows; planar: the three joints' entries.
+fn object_block(lay: &Layout, xmat: &[f64; 9], v: &[f64]) -> DVector<f64> {
+    match &lay.object.joints {
+        ObjectJoints::Free { dof_adr, .. } => {
+            let rot = bridge::mat3_from_mj(xmat);
+            lay.task.select(&bridge::free_qfrc_to_wrench(&v[*dof_adr..*dof_adr + 6], &rot))
+        }
+        ObjectJoints::Planar { dof_adr, .. } => DVector::from_iterator(3, dof_adr.iter().map(|&d| v[d])),
+    }
+}
+
+/// [`OracleTerms`] at the state of `data` (its kinematics and `cdof`), `qfrc` the inverse
+/// dynamics there (nv): every arm's `J_k` ([`chain_jacobian`]) and `C_k`, and `w_obj`.
+fn fill_terms<M: ModelType>(lay: &Layout, model: &MjModel, data: &MjData<M>, qfrc: &[f64], out: &mut OracleTerms) {
+    let (m, na) = (lay.task.dim(), lay.arms.len());
+    out.jacobians.resize_with(na, || DMatrix::zeros(0, 0));
+    out.biases.resize_with(na, || DVector::zeros(0));
+    let ob = lay.object.body;
+    let o = data.xpos()[ob];
+    for ((arm, jac), bias) in lay.arms.iter().zip(&mut out.jacobians).zip(&mut out.biases) {
+        let n = arm.dof_adr.len();
+        if jac.shape() != (m, n) {
+            *jac = DMatrix::zeros(m, n);
+        }
+        chain_jacobian(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, jac);
+        if bias.len() != n {
+            *bias = DVector::zeros(n);
+        }
+        for (b, &d) in bias.iter_mut().zip(&arm.dof_adr) {
+            *b = qfrc[d];
+        }
+    }
+    out.object_wrench = object_block(lay, &data.xmat()[ob], qfrc);
 }
 
 /// The task Jacobian `[jacp; jacr]` (rows of `task`, m x cols.len()) of the world point `point`

@@ -188,6 +188,51 @@ fn evaluate_terms_equal_evaluate_bit_for_bit() {
     assert!(out.iter().all(|v| *v == 0.0), "{out}");
 }
 
+/// A recorded tick reads the terms from the simulation's own data between `mj_step1` and
+/// `mj_step2` (`step_terms`: `qfrc_bias + M qacc - qfrc_passive` of the simulation's position
+/// and velocity stages) instead of running `mj_inverse` on the oracle's data: the same `J_k`, `C_k` and `w_obj` to the last
+/// bit, on spatial, planar, 7-DOF and mixed scenes (armature and damping included) at random
+/// states.
+#[test]
+fn step_terms_equal_evaluate_terms_bit_for_bit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let ring = Scene::from_xml(&ring_scene(5).unwrap(), "ring_5", 1e6).unwrap();
+    let mut compared = 0;
+    for scene in [load("tri_arm.xml"), load("planar_3arm.xml"), load("tri_panda.xml"), load("mixed_ur5e_panda.xml"), ring] {
+        let model = scene.model();
+        assert!(model.dof_armature().iter().any(|a| *a != 0.0) || scene.file.contains("planar"), "{}: no armature to test", scene.file);
+        let mut oracle = Oracle::new(&scene).unwrap();
+        let mut sim = model.make_data();
+        for _ in 0..4 {
+            let (qpos, qvel, qacc) = random_state(&scene, &mut rng, 0.3);
+            sim.qpos_mut().copy_from_slice(&qpos);
+            sim.qvel_mut().copy_from_slice(&qvel);
+            sim.step1();
+            let from_step = oracle.step_terms(&sim, &qacc).unwrap().clone();
+            let reference = oracle.evaluate_terms(&qpos, &qvel, &qacc).unwrap().clone();
+            assert!(reference.biases.iter().any(|b| b.iter().any(|v| v.abs() > 1e-3)), "{}: zero C_k", scene.file);
+            assert_eq!(from_step, reference, "{}: step_terms differ from evaluate_terms", scene.file);
+            compared += reference.biases.len();
+        }
+    }
+    assert_eq!(compared, 4 * (3 + 3 + 3 + 3 + 5));
+    // Bad input never reaches MuJoCo; data of another model is refused.
+    let scene = load("tri_arm.xml");
+    let mut oracle = Oracle::new(&scene).unwrap();
+    let mut sim = scene.model().make_data();
+    sim.step1();
+    let mut qacc = vec![0.0; scene.layout().nv];
+    qacc[2] = f64::NAN;
+    let e = oracle.step_terms(&sim, &qacc).unwrap_err().to_string();
+    assert!(e.contains("qacc[2]") && e.contains("not finite"), "{e}");
+    let e = oracle.step_terms(&sim, &qacc[1..]).unwrap_err().to_string();
+    assert!(e.contains("qacc has"), "{e}");
+    let other = load("quad_arm.xml");
+    let mut other_data = other.model().make_data();
+    let e = oracle.step_terms(&other_data, &vec![0.0; other.layout().nv]).unwrap_err().to_string();
+    assert!(e.contains("does not belong"), "{e}");
+}
+
 #[test]
 fn jdot_qdot_matches_finite_differences_along_qdot() {
     let mut rng = ChaCha8Rng::seed_from_u64(13);

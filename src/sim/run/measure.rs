@@ -1,14 +1,15 @@
 //! The measurements of a recorded tick of `coload run` against MuJoCo (see `run.rs`): the
-//! controller's `J_k`, `C_k` and `w_obj` against the oracle (`Oracle::evaluate_terms`: `mj_jac`'s
-//! formula on each arm's dof chain, `mj_inverse` with equality constraints off) at the same
-//! state and commanded acceleration, and the planned `F_k` against the wrench each weld
-//! transmitted in the step (`weld_wrenches`).
+//! controller's `J_k`, `C_k` and `w_obj` against the oracle's at the same state and commanded
+//! acceleration ([`oracle_terms`], before `mj_step2`: `Oracle::step_terms`, `mj_jac`'s formula on
+//! each arm's dof chain and `mj_inverse`'s with equality constraints off, read from the
+//! simulation's own position and velocity stages), and, after `mj_step2`, the planned `F_k`
+//! against the wrench each weld transmitted in the step (`weld_wrenches`).
 
 use mujoco_rs::prelude::*;
 use nalgebra::{DVector, Vector6};
 
 use crate::sim::controller::{ControlError, Controller, object_qacc};
-use crate::sim::oracle::{Oracle, weld_wrenches};
+use crate::sim::oracle::{Oracle, OracleTerms, weld_wrenches};
 use super::ArmTick;
 use crate::sim::run::plan::RunPlan;
 use crate::distributor::Distribution;
@@ -17,26 +18,20 @@ use crate::norms::worse;
 use super::tally::Accumulators;
 use crate::robot::Pose;
 
-/// The measurements of a recorded tick: fills `ticks`, updates `tally`, returns the stacked
-/// wrench error and the object-wrench error.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn measure(
+/// The oracle's terms of a recorded tick, between `mj_step1` and `mj_step2`: MuJoCo's
+/// acceleration `qacc_cmd` (nv) commanded by the controller (each arm's `qddot`, the object's
+/// `accel` at `O` in the frame of `pose`), then `Oracle::step_terms` on the simulation's `data`
+/// (kept in the oracle for [`measure`]).
+pub(crate) fn oracle_terms(
     plan: &RunPlan,
     data: &MjData<Box<MjModel>>,
     oracle: &mut Oracle,
     ctl: &Controller,
-    d: &Distribution,
-    qpos: &[f64],
-    qvel: &[f64],
     accel: &Vector6<f64>,
     pose: &Pose,
     qacc_cmd: &mut [f64],
-    ticks: &mut [ArmTick],
-    tally: &mut Accumulators,
-) -> Result<(f64, f64), ControlError> {
+) -> Result<(), ControlError> {
     let lay = plan.scene.layout();
-    let welds = weld_wrenches(&plan.scene, data)?;
-    let (mut num, mut den) = (0.0, 0.0);
     qacc_cmd.fill(0.0);
     for (a, t) in lay.arms.iter().zip(&ctl.arms) {
         for j in 0..a.n_joints() {
@@ -44,7 +39,24 @@ pub(crate) fn measure(
         }
     }
     object_qacc(lay, &pose.rot, accel, qacc_cmd);
-    let snap = oracle.evaluate_terms(qpos, qvel, qacc_cmd)?;
+    oracle.step_terms(data, qacc_cmd)?;
+    Ok(())
+}
+
+/// The measurements of a recorded tick after `mj_step2`, against the oracle's terms of
+/// [`oracle_terms`] (`snap`): fills `ticks`, updates `tally`, returns the stacked wrench error
+/// and the object-wrench error.
+pub(crate) fn measure(
+    plan: &RunPlan,
+    data: &MjData<Box<MjModel>>,
+    snap: &OracleTerms,
+    ctl: &Controller,
+    d: &Distribution,
+    ticks: &mut [ArmTick],
+    tally: &mut Accumulators,
+) -> Result<(f64, f64), ControlError> {
+    let welds = weld_wrenches(&plan.scene, data)?;
+    let (mut num, mut den) = (0.0, 0.0);
     let (mut jac_e, mut bias_e) = (0.0f64, 0.0f64);
     for (k, tick) in ticks.iter_mut().enumerate() {
         let t = &ctl.arms[k];

@@ -18,7 +18,7 @@ use crate::robot::{Pose, RigidMotion};
 use crate::robot::control::commanded_acceleration;
 use crate::robot::math::pose_error;
 use crate::sim::controller::{Controller, object_state};
-use super::measure::measure;
+use super::measure::{measure, oracle_terms};
 use super::limits::{ActiveLimit, LimitMonitor};
 use crate::sim::oracle::Oracle;
 use crate::sim::run::plan::RunPlan;
@@ -129,6 +129,9 @@ impl Stepper<'_> {
         }
         ctl.compute(lay, &plan.arms, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
             .map_err(|e| unstable(format!("controller {}: {e}", at())))?;
+        if record {
+            oracle_terms(plan, data, oracle, ctl, &accel, &pose, qacc_cmd).map_err(|e| stop_as(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
+        }
         let problem = ctl.problem();
         let method = spec.distributor.method;
         let solved = if record { at_tick.solve(problem, method) } else { between_ticks.solve(problem, method) };
@@ -190,7 +193,7 @@ impl Stepper<'_> {
             }
         }
         if record {
-            let (wrench_err, obj_err) = measure(plan, data, oracle, ctl, d, qpos0, qvel0, &accel, &pose, qacc_cmd, ticks, tally)
+            let (wrench_err, obj_err) = measure(plan, data, oracle.terms(), ctl, d, ticks, tally)
                 .map_err(|e| stop_as(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
             if (step as f64) * plan.dt < crate::report::warnings::START_WINDOW_S {
                 tally.push_start_wrench(wrench_err, step);
