@@ -228,7 +228,7 @@ fn step_terms_equal_evaluate_terms_bit_for_bit() {
     let e = oracle.step_terms(&sim, &qacc[1..]).unwrap_err().to_string();
     assert!(e.contains("qacc has"), "{e}");
     let other = load("quad_arm.xml");
-    let mut other_data = other.model().make_data();
+    let other_data = other.model().make_data();
     let e = oracle.step_terms(&other_data, &vec![0.0; other.layout().nv]).unwrap_err().to_string();
     assert!(e.contains("does not belong"), "{e}");
 }
