@@ -8,6 +8,7 @@
 //! of arm k's end-effector point coincident with `O`, so the rigid grasp gives
 //! `J_k qddot_k + Jdot_k qdot_k = [a_O; wdot]` (`robot::control::joint_acceleration`).
 
+use mujoco_rs::prelude::*;
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 
 use super::bridge;
@@ -122,10 +123,12 @@ impl Controller {
         Controller { choice, native, states, arms, object_wrench: DVector::zeros(m), null_damping, limit_gain, problem: None }
     }
 
-    /// Compute every arm's terms and `w_obj` at the state `(qpos, qvel)` for the commanded
-    /// object acceleration `accel` (world, at `O`), then set this step's distribution problem
-    /// ([`Controller::problem`]); `pose`/`twist` are the object's measured ones. With the
-    /// MuJoCo model, `qacc` is scratch (nv) and `oracle` is evaluated twice.
+    /// Compute every arm's terms and `w_obj` at the state of `data` (the simulation's, after
+    /// `mj_step1`: `qpos`, `qvel`, and for the MuJoCo model its position and velocity stages) for
+    /// the commanded object acceleration `accel` (world, at `O`), then set this step's
+    /// distribution problem ([`Controller::problem`]); `pose`/`twist` are the object's measured
+    /// ones. With the MuJoCo model, `qacc` is scratch (nv) and the terms come from `data`
+    /// through `oracle` (`Oracle::step_motion_terms`, `Oracle::step_terms`).
     ///
     /// # Errors
     /// [`ControlError`] naming the arm.
@@ -134,8 +137,7 @@ impl Controller {
         &mut self,
         lay: &Layout,
         plans: &[ArmPlan],
-        qpos: &[f64],
-        qvel: &[f64],
+        data: &MjData<Box<MjModel>>,
         pose: &Pose,
         twist: &Vector6<f64>,
         accel: &Vector6<f64>,
@@ -145,6 +147,7 @@ impl Controller {
         let rows = lay.task.rows();
         let m = rows.len();
         let o = pose.pos;
+        let (qpos, qvel) = (data.qpos(), data.qvel());
         for (k, a) in lay.arms.iter().enumerate() {
             let t = &mut self.arms[k];
             for j in 0..a.n_joints() {
@@ -162,27 +165,32 @@ impl Controller {
                 }
             }
             ModelChoice::Mujoco => {
-                // Pass 1 at qacc = 0: J, Jdot qdot. Pass 2 at the commanded qacc: C_k, w_obj.
+                // MuJoCo's terms of the simulation's own state (its mj_step1 stages): `J_k` and
+                // `Jdot_k qdot_k`, the joint accelerations, then `C_k` and `w_obj` at the
+                // commanded `qacc` (the numbers of `Oracle::evaluate` at this state, bit for bit).
                 qacc.fill(0.0);
-                let snap = oracle.evaluate(qpos, qvel, qacc)?;
-                for (k, (a, st)) in lay.arms.iter().zip(&snap.arms).enumerate() {
+                let mut jdqd = [0.0; 6];
+                for (k, a) in lay.arms.iter().enumerate() {
                     let t = &mut self.arms[k];
-                    t.jacobian.copy_from(&st.jacobian);
-                    let rhs: Vec<f64> = (0..m).map(|r| accel[rows[r]] - st.jdot_qdot[r]).collect();
+                    oracle.step_motion_terms(data, k, &mut t.jacobian, &mut jdqd[..m])?;
+                    let mut rhs = [0.0; 6];
+                    for r in 0..m {
+                        rhs[r] = accel[rows[r]] - jdqd[r];
+                    }
                     null_space_acceleration(&t.q, &t.qd, &t.ranges, self.null_damping, self.limit_gain, &mut t.null);
                     let jac = &t.jacobian;
-                    joint_acceleration_projected(|r, c| jac[(r, c)], m, a.n_joints(), &rhs, &t.null, &mut t.qdd)
+                    joint_acceleration_projected(|r, c| jac[(r, c)], m, a.n_joints(), &rhs[..m], &t.null, &mut t.qdd)
                         .map_err(|SingularJacobian { pivot_ratio }| ControlError::Singular { arm: a.name.clone(), ratio: pivot_ratio })?;
                     for j in 0..a.n_joints() {
                         qacc[a.dof_adr[j]] = t.qdd[j];
                     }
                 }
                 object_qacc(lay, &pose.rot, accel, qacc);
-                let snap = oracle.evaluate(qpos, qvel, qacc)?;
-                for (t, st) in self.arms.iter_mut().zip(&snap.arms) {
-                    t.bias.copy_from_slice(st.bias.as_slice());
+                let terms = oracle.step_terms(data, qacc)?;
+                for (t, b) in self.arms.iter_mut().zip(&terms.biases) {
+                    t.bias.copy_from_slice(b.as_slice());
                 }
-                self.object_wrench.copy_from(&snap.object_wrench);
+                self.object_wrench.copy_from(&terms.object_wrench);
                 // Grasp points from the native model's kinematics (only for the internal split).
                 for (k, arm) in self.native.arms.iter().enumerate() {
                     arm.forward_kinematics(&self.arms[k].q, &mut self.states[k])?;

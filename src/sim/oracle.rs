@@ -221,6 +221,46 @@ impl Oracle {
         Ok(&self.terms)
     }
 
+    /// Arm `k`'s `J_k` (m x n_k, into `jacobian`) and `Jdot_k qdot_k` (m, into `jdot_qdot`) read
+    /// from a running simulation's own `data` after `mj_step1` (its `cdof`, `cdof_dot`, `cvel`
+    /// and `subtree_com` at its `qpos` and `qvel`): [`chain_jacobian`] and `mj_jacDot` at `O` on
+    /// the arm's end-effector body, the same numbers as [`Oracle::evaluate`]'s `jacobian` and
+    /// `jdot_qdot` at that state, bit for bit (tests/sim/oracle_terms.rs), without the oracle's
+    /// own position and velocity passes (`control.model: mujoco`).
+    ///
+    /// # Errors
+    /// [`OracleError::ModelMismatch`] for data of another model.
+    ///
+    /// # Panics
+    /// When `k` is not an arm of the scene, `jacobian` is not m x n_k or `jdot_qdot` not m long.
+    pub fn step_motion_terms<M: ModelType>(&mut self, data: &MjData<M>, k: usize, jacobian: &mut DMatrix<f64>, jdot_qdot: &mut [f64]) -> Result<(), OracleError> {
+        let (lay, model) = (&self.layout, data.model());
+        let sizes = [(model.nq() as usize, lay.nq), (model.nv() as usize, lay.nv), (model.nbody() as usize, lay.nbody)];
+        if sizes.iter().any(|(a, b)| a != b) {
+            return Err(OracleError::ModelMismatch { file: self.file.clone(), reason: format!("(nq, nv, nbody) differ: {sizes:?}") });
+        }
+        let arm = &lay.arms[k];
+        let (nv, task) = (lay.nv, lay.task);
+        assert_eq!(jdot_qdot.len(), task.dim(), "step_motion_terms: jdot_qdot must have m entries");
+        let o = data.xpos()[lay.object.body];
+        chain_jacobian(model, data, arm.ee_body, &o, &arm.dof_adr, task, jacobian);
+        let [_, _, dp, dr] = &mut self.jac;
+        // SAFETY: model and data belong together (sizes checked); the buffers are 3 x nv; the
+        // body id is in range; mj_step1 computed cdof, cvel and cdof_dot for this state.
+        unsafe { mj_jacDot(model.ffi(), data.ffi(), dp.as_mut_ptr(), dr.as_mut_ptr(), &o, arm.ee_body as i32) };
+        // `Jdot_k qdot_k` as nalgebra's matrix-vector product in `evaluate` (column by column).
+        let (rows, qvel) = (task.rows(), data.qvel());
+        jdot_qdot.fill(0.0);
+        for &c in &arm.dof_adr {
+            let qd = qvel[c];
+            for (out, &r) in jdot_qdot.iter_mut().zip(rows) {
+                let v = if r < 3 { dp[r * nv + c] } else { dr[(r - 3) * nv + c] };
+                *out += v * qd;
+            }
+        }
+        Ok(())
+    }
+
     /// The terms of the last [`Oracle::evaluate_terms`] or [`Oracle::step_terms`].
     pub fn terms(&self) -> &OracleTerms {
         &self.terms

@@ -192,7 +192,8 @@ fn evaluate_terms_equal_evaluate_bit_for_bit() {
 /// `mj_step2` (`step_terms`: `qfrc_bias + M qacc - qfrc_passive` of the simulation's position
 /// and velocity stages) instead of running `mj_inverse` on the oracle's data: the same `J_k`, `C_k` and `w_obj` to the last
 /// bit, on spatial, planar, 7-DOF and mixed scenes (armature and damping included) at random
-/// states.
+/// states; so are `J_k` and `Jdot_k qdot_k` (`step_motion_terms`, `control.model: mujoco`)
+/// against `evaluate`'s `mj_jac` and `mj_jacDot`.
 #[test]
 fn step_terms_equal_evaluate_terms_bit_for_bit() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
@@ -213,6 +214,17 @@ fn step_terms_equal_evaluate_terms_bit_for_bit() {
             assert!(reference.biases.iter().any(|b| b.iter().any(|v| v.abs() > 1e-3)), "{}: zero C_k", scene.file);
             assert_eq!(from_step, reference, "{}: step_terms differ from evaluate_terms", scene.file);
             compared += reference.biases.len();
+            // `J_k` and `Jdot_k qdot_k` of the simulation's stages (`control.model: mujoco`).
+            let snap = oracle.evaluate(&qpos, &qvel, &qacc).unwrap();
+            let m = scene.layout().task.dim();
+            for (k, a) in snap.arms.iter().enumerate() {
+                let mut jac = DMatrix::from_element(m, a.jacobian.ncols(), 7.0);
+                let mut jdqd = vec![7.0; m];
+                oracle.step_motion_terms(&sim, k, &mut jac, &mut jdqd).unwrap();
+                assert_eq!(jac, a.jacobian, "{}: arm {k} J", scene.file);
+                assert!(a.jdot_qdot.iter().any(|v| v.abs() > 1e-6), "{}: arm {k}: zero Jdot qdot", scene.file);
+                assert_eq!(jdqd.as_slice(), a.jdot_qdot.as_slice(), "{}: arm {k} Jdot qdot", scene.file);
+            }
         }
     }
     assert_eq!(compared, 4 * (3 + 3 + 3 + 3 + 5));
@@ -230,6 +242,9 @@ fn step_terms_equal_evaluate_terms_bit_for_bit() {
     let other = load("quad_arm.xml");
     let other_data = other.model().make_data();
     let e = oracle.step_terms(&other_data, &vec![0.0; other.layout().nv]).unwrap_err().to_string();
+    assert!(e.contains("does not belong"), "{e}");
+    let (mut jac, mut jdqd) = (DMatrix::zeros(6, 6), vec![0.0; 6]);
+    let e = oracle.step_motion_terms(&other_data, 0, &mut jac, &mut jdqd).unwrap_err().to_string();
     assert!(e.contains("does not belong"), "{e}");
 }
 

@@ -127,7 +127,7 @@ impl Stepper<'_> {
             qvel0.copy_from_slice(data.qvel());
             warm0.copy_from_slice(data.qacc_warmstart());
         }
-        ctl.compute(lay, &plan.arms, data.qpos(), data.qvel(), &pose, &twist, &accel, oracle, scratch)
+        ctl.compute(lay, &plan.arms, data, &pose, &twist, &accel, oracle, scratch)
             .map_err(|e| unstable(format!("controller {}: {e}", at())))?;
         if record {
             oracle_terms(plan, data, oracle, ctl, &accel, &pose, qacc_cmd).map_err(|e| stop_as(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
