@@ -177,7 +177,10 @@ impl Controller {
                     for r in 0..m {
                         rhs[r] = accel[rows[r]] - jdqd[r];
                     }
-                    null_space_acceleration(&t.q, &t.qd, &t.ranges, self.null_damping, self.limit_gain, &mut t.null);
+                    if a.n_joints() > m {
+                        // Redundant: the null-space term (a square J_k does not use it).
+                        null_space_acceleration(&t.q, &t.qd, &t.ranges, self.null_damping, self.limit_gain, &mut t.null);
+                    }
                     let jac = &t.jacobian;
                     joint_acceleration_projected(|r, c| jac[(r, c)], m, a.n_joints(), &rhs[..m], &t.null, &mut t.qdd)
                         .map_err(|SingularJacobian { pivot_ratio }| ControlError::Singular { arm: a.name.clone(), ratio: pivot_ratio })?;
@@ -191,11 +194,12 @@ impl Controller {
                     t.bias.copy_from_slice(b.as_slice());
                 }
                 self.object_wrench.copy_from(&terms.object_wrench);
-                // Grasp points from the native model's kinematics (only for the internal split).
-                for (k, arm) in self.native.arms.iter().enumerate() {
-                    arm.forward_kinematics(&self.arms[k].q, &mut self.states[k])?;
-                    let g = arm.grasp_pose(&self.states[k])?.pos - o;
-                    set_grasp(&mut self.arms[k].grasp_point, &g);
+                // Grasp points (for the internal-wrench split): the sites `a{k}_ee` of the
+                // simulation's own position stage, relative to `O`.
+                let sites = data.site_xpos();
+                for (t, a) in self.arms.iter_mut().zip(&lay.arms) {
+                    let g = Vector3::from(sites[a.ee_site]) - o;
+                    set_grasp(&mut t.grasp_point, &g);
                 }
             }
         }
@@ -228,7 +232,10 @@ impl Controller {
                     }
                 }
             }
-            null_space_acceleration(&t.q, &t.qd, &t.ranges, self.null_damping, self.limit_gain, &mut t.null);
+            if arm.dof() > m {
+                // Redundant: the null-space term (a square J_k does not use it).
+                null_space_acceleration(&t.q, &t.qd, &t.ranges, self.null_damping, self.limit_gain, &mut t.null);
+            }
             // `jacobian` holds the task rows of `full` (the same numbers).
             let jac = t.jacobian.as_slice();
             joint_acceleration_projected(|r, c| jac[c * m + r], m, arm.dof(), &rhs[..m], &t.null, &mut t.qdd)

@@ -97,6 +97,8 @@ pub struct Oracle {
     /// [`Oracle::step_terms`]: `M qacc` and `qfrc_inverse` (nv each).
     ma: Vec<f64>,
     qfrc: Vec<f64>,
+    /// [`Oracle::step_motion_terms`]: each arm's `Jdot_k` columns (m x n_k).
+    jdot_cols: Vec<DMatrix<f64>>,
 }
 
 impl Oracle {
@@ -123,6 +125,7 @@ impl Oracle {
             terms: OracleTerms::default(),
             ma: vec![0.0; nv],
             qfrc: vec![0.0; nv],
+            jdot_cols: scene.layout().arms.iter().map(|a| DMatrix::zeros(scene.layout().task.dim(), a.dof_adr.len())).collect(),
         })
     }
 
@@ -223,10 +226,11 @@ impl Oracle {
 
     /// Arm `k`'s `J_k` (m x n_k, into `jacobian`) and `Jdot_k qdot_k` (m, into `jdot_qdot`) read
     /// from a running simulation's own `data` after `mj_step1` (its `cdof`, `cdof_dot`, `cvel`
-    /// and `subtree_com` at its `qpos` and `qvel`): [`chain_jacobian`] and `mj_jacDot` at `O` on
-    /// the arm's end-effector body, the same numbers as [`Oracle::evaluate`]'s `jacobian` and
-    /// `jdot_qdot` at that state, bit for bit (tests/sim/oracle_terms.rs), without the oracle's
-    /// own position and velocity passes (`control.model: mujoco`).
+    /// and `subtree_com` at its `qpos` and `qvel`): [`chain_jacobian`] and `chain_jdot_qdot` at
+    /// `O` on the arm's end-effector body: [`Oracle::evaluate`]'s `jacobian` and `jdot_qdot` at
+    /// that state bit for bit (tests/sim/oracle_terms.rs, five scenes), without the oracle's own
+    /// position and velocity passes nor `mj_jacDot`'s two cleared 3 x nv outputs
+    /// (`control.model: mujoco`).
     ///
     /// # Errors
     /// [`OracleError::ModelMismatch`] for data of another model.
@@ -240,24 +244,10 @@ impl Oracle {
             return Err(OracleError::ModelMismatch { file: self.file.clone(), reason: format!("(nq, nv, nbody) differ: {sizes:?}") });
         }
         let arm = &lay.arms[k];
-        let (nv, task) = (lay.nv, lay.task);
-        assert_eq!(jdot_qdot.len(), task.dim(), "step_motion_terms: jdot_qdot must have m entries");
+        assert_eq!(jdot_qdot.len(), lay.task.dim(), "step_motion_terms: jdot_qdot must have m entries");
         let o = data.xpos()[lay.object.body];
-        chain_jacobian(model, data, arm.ee_body, &o, &arm.dof_adr, task, jacobian);
-        let [_, _, dp, dr] = &mut self.jac;
-        // SAFETY: model and data belong together (sizes checked); the buffers are 3 x nv; the
-        // body id is in range; mj_step1 computed cdof, cvel and cdof_dot for this state.
-        unsafe { mj_jacDot(model.ffi(), data.ffi(), dp.as_mut_ptr(), dr.as_mut_ptr(), &o, arm.ee_body as i32) };
-        // `Jdot_k qdot_k` as nalgebra's matrix-vector product in `evaluate` (column by column).
-        let (rows, qvel) = (task.rows(), data.qvel());
-        jdot_qdot.fill(0.0);
-        for &c in &arm.dof_adr {
-            let qd = qvel[c];
-            for (out, &r) in jdot_qdot.iter_mut().zip(rows) {
-                let v = if r < 3 { dp[r * nv + c] } else { dr[(r - 3) * nv + c] };
-                *out += v * qd;
-            }
-        }
+        chain_jacobian(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, jacobian);
+        chain_jdot_qdot(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, &mut self.jdot_cols[k], jdot_qdot);
         Ok(())
     }
 
@@ -387,28 +377,112 @@ fn fill_terms<M: ModelType>(lay: &Layout, model: &MjModel, data: &MjData<M>, qfr
 /// When `out` is not m x cols.len() or an index is out of range (programming errors).
 pub fn chain_jacobian<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usize, point: &[f64; 3], cols: &[usize], task: TaskSpace, out: &mut DMatrix<f64>) {
     let rows = task.rows();
-    assert_eq!(out.shape(), (rows.len(), cols.len()), "chain_jacobian: out must be m x cols");
+    let m = rows.len();
+    assert_eq!(out.shape(), (m, cols.len()), "chain_jacobian: out must be m x cols");
     out.fill(0.0);
     let com = data.subtree_com()[model.body_rootid()[body] as usize];
     let offset = [point[0] - com[0], point[1] - com[1], point[2] - com[2]];
-    let body = model.body_weldid()[body] as usize;
-    let dofnum = model.body_dofnum()[body] as usize;
-    if dofnum == 0 {
-        return;
+    let cdof = data.cdof();
+    let out = out.as_mut_slice();
+    for (d, c) in chain_columns(model, body, cols) {
+        let v = &cdof[d];
+        // mju_cross(tmp, cdof, offset), then jacp = cdof[3..6] + tmp, jacr = cdof[0..3].
+        let tmp = cross3(&[v[0], v[1], v[2]], &offset);
+        let col = [v[3] + tmp[0], v[4] + tmp[1], v[5] + tmp[2], v[0], v[1], v[2]];
+        put_rows(&col, rows, &mut out[c * m..(c + 1) * m]);
     }
-    let (cdof, parent) = (data.cdof(), model.dof_parentid());
-    let mut i = (model.body_dofadr()[body] as usize + dofnum - 1) as i64;
-    while i >= 0 {
-        let d = i as usize;
-        if let Some(c) = cols.iter().position(|&x| x == d) {
-            let v = &cdof[d];
-            // mju_cross(tmp, cdof, offset), then jacp = cdof[3..6] + tmp, jacr = cdof[0..3].
-            let tmp = [v[1] * offset[2] - v[2] * offset[1], v[2] * offset[0] - v[0] * offset[2], v[0] * offset[1] - v[1] * offset[0]];
-            for (r, &row) in rows.iter().enumerate() {
-                out[(r, c)] = if row < 3 { v[3 + row] + tmp[row] } else { v[row - 3] };
+}
+
+/// `a x b` in `mji_cross`'s order of operations.
+#[inline(always)]
+fn cross3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// The task rows `rows` of the spatial column `col` (`[linear; angular]`) into `out` (m).
+#[inline(always)]
+fn put_rows(col: &[f64; 6], rows: &[usize], out: &mut [f64]) {
+    if rows.len() == 6 {
+        // All six rows, in order.
+        out.copy_from_slice(col);
+    } else {
+        for (o, &r) in out.iter_mut().zip(rows) {
+            *o = col[r];
+        }
+    }
+}
+
+/// The dofs on `body`'s chain (its welded body's last dof, then `dof_parentid` up to the root)
+/// that are in `cols`, as `(dof, position in cols)`, from the last dof up. An arm's `cols` are
+/// its chain in order, so each is found at a cursor moving down `cols`; others by a search.
+fn chain_columns<'a>(model: &'a MjModel, body: usize, cols: &'a [usize]) -> impl Iterator<Item = (usize, usize)> + 'a {
+    let welded = model.body_weldid()[body] as usize;
+    let dofnum = model.body_dofnum()[welded] as usize;
+    let parent = model.dof_parentid();
+    let mut i: i64 = if dofnum == 0 { -1 } else { (model.body_dofadr()[welded] as usize + dofnum - 1) as i64 };
+    let mut cursor = cols.len();
+    std::iter::from_fn(move || {
+        while i >= 0 {
+            let d = i as usize;
+            i = i64::from(parent[d]);
+            let c = if cursor > 0 && cols[cursor - 1] == d {
+                cursor -= 1;
+                Some(cursor)
+            } else {
+                cols.iter().position(|&x| x == d)
+            };
+            if let Some(c) = c {
+                return Some((d, c));
             }
         }
-        i = i64::from(parent[d]);
+        None
+    })
+}
+
+/// `Jdot qdot` (rows of `task`, m) of the world point `point` attached to body `body`,
+/// summed over the dofs `cols` (`scratch`: m x cols.len(), its columns on return) (m/s^2; rad/s^2, world frame): MuJoCo's `mj_jacDot`
+/// (engine_support.c, 3.17) column by column, `jacr = cdof_dot_ang` and
+/// `jacp = cdof_dot_lin + cdof_dot_ang x offset + cdof_ang x pvel_lin` with `offset` the point
+/// relative to the root's `subtree_com` and `pvel_lin = cvel_lin - offset x cvel_ang` the point's
+/// velocity (`mju_transformSpatial`), each column times `qvel` and added in the order of `cols`,
+/// as nalgebra's product of `mj_jacDot`'s output with `qvel` in [`Oracle::evaluate`]. A dof
+/// off the chain adds nothing. Hinge and slide dofs only (an arm's: a ball or free joint's
+/// `cdof_dot` would need `mj_jacDot`'s quaternion correction). Needs `mj_kinematics`,
+/// `mj_comPos` and `mj_comVel` at the state (`mj_step1`).
+///
+/// # Panics
+/// When `out` is not m long or an index is out of range (programming errors).
+#[allow(clippy::too_many_arguments)] // the arguments of `chain_jacobian` plus the two buffers
+fn chain_jdot_qdot<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usize, point: &[f64; 3], cols: &[usize], task: TaskSpace, scratch: &mut DMatrix<f64>, out: &mut [f64]) {
+    let rows = task.rows();
+    let m = rows.len();
+    assert_eq!(out.len(), m, "chain_jdot_qdot: out must have m entries");
+    assert_eq!(scratch.shape(), (m, cols.len()), "chain_jdot_qdot: scratch must be m x cols");
+    scratch.fill(0.0);
+    let com = data.subtree_com()[model.body_rootid()[body] as usize];
+    let offset = [point[0] - com[0], point[1] - com[1], point[2] - com[2]];
+    let cv = &data.cvel()[body];
+    // mju_transformSpatial(pvel, cvel, 0, point, com): lin - (point - com) x rot.
+    let dxw = cross3(&offset, &[cv[0], cv[1], cv[2]]);
+    let pvel = [cv[3] - dxw[0], cv[4] - dxw[1], cv[5] - dxw[2]];
+    let (cdof, cdof_dot) = (data.cdof(), data.cdof_dot());
+    let cols_out = scratch.as_mut_slice();
+    // mj_jacDot's columns (a dof off the chain keeps its zeros).
+    for (d, c) in chain_columns(model, body, cols) {
+        let (v, vd) = (&cdof[d], &cdof_dot[d]);
+        let t1 = cross3(&[vd[0], vd[1], vd[2]], &offset);
+        let t2 = cross3(&[v[0], v[1], v[2]], &pvel);
+        let col = [vd[3] + t1[0] + t2[0], vd[4] + t1[1] + t2[1], vd[5] + t1[2] + t2[2], vd[0], vd[1], vd[2]];
+        put_rows(&col, rows, &mut cols_out[c * m..(c + 1) * m]);
+    }
+    // Times qvel, added in the order of `cols` (nalgebra's column-by-column product).
+    out.fill(0.0);
+    let qvel = data.qvel();
+    for (col, &c) in cols_out.chunks_exact(m).zip(cols) {
+        let qd = qvel[c];
+        for (o, &v) in out.iter_mut().zip(col) {
+            *o += v * qd;
+        }
     }
 }
 
