@@ -305,10 +305,10 @@ pub(crate) fn finish_into<D: DimName>(
                     o.push(Vec::new());
                 }
                 o[k].clear();
-                o[k].extend(v.iter().copied());
+                o[k].extend_from_slice(v.as_slice());
             }
         }
-        (Some(t), o) => *o = Some(t.iter().map(|v| v.iter().copied().collect()).collect()),
+        (Some(t), o) => *o = Some(t.iter().map(|v| v.as_slice().to_vec()).collect()),
         (None, o) => *o = None,
     }
     // s* = infinity (no scale helps) is reported as absent, with a note (JSON has no inf).

@@ -128,7 +128,7 @@ impl Controller {
     /// the commanded object acceleration `accel` (world, at `O`), then set this step's
     /// distribution problem ([`Controller::problem`]); `pose`/`twist` are the object's measured
     /// ones. With the MuJoCo model, `qacc` is scratch (nv) and the terms come from `data`
-    /// through `oracle` (`Oracle::step_motion_terms`, `Oracle::step_terms`).
+    /// through `oracle` (`Oracle::step_motion_terms`, `Oracle::step_dynamics_terms`).
     ///
     /// # Errors
     /// [`ControlError`] naming the arm.
@@ -189,11 +189,11 @@ impl Controller {
                     }
                 }
                 object_qacc(lay, &pose.rot, accel, qacc);
-                let terms = oracle.step_terms(data, qacc)?;
-                for (t, b) in self.arms.iter_mut().zip(&terms.biases) {
+                let (biases, object_wrench) = oracle.step_dynamics_terms(data, qacc)?;
+                for (t, b) in self.arms.iter_mut().zip(biases) {
                     t.bias.copy_from_slice(b.as_slice());
                 }
-                self.object_wrench.copy_from(&terms.object_wrench);
+                self.object_wrench.as_mut_slice().copy_from_slice(object_wrench.as_slice());
                 // Grasp points (for the internal-wrench split): the sites `a{k}_ee` of the
                 // simulation's own position stage, relative to `O`.
                 let sites = data.site_xpos();
@@ -272,10 +272,10 @@ impl Controller {
         } else if let Some(p) = self.problem.as_mut() {
             let arms = &self.arms;
             p.update_terms(self.object_wrench.as_slice(), |k, j, c, g| {
-                j.copy_from(&arms[k].jacobian);
-                c.copy_from_slice(&arms[k].bias);
+                j.as_mut_slice().copy_from_slice(arms[k].jacobian.as_slice());
+                c.as_mut_slice().copy_from_slice(&arms[k].bias);
                 if let Some(g) = g {
-                    g.copy_from_slice(&arms[k].grasp_point);
+                    g.as_mut_slice().copy_from_slice(&arms[k].grasp_point);
                 }
             })?;
         }

@@ -97,6 +97,8 @@ pub struct Oracle {
     /// [`Oracle::step_terms`]: `M qacc` and `qfrc_inverse` (nv each).
     ma: Vec<f64>,
     qfrc: Vec<f64>,
+    /// [`Oracle::step_dynamics_terms`]'s `C_k` and `w_obj` (its Jacobians stay empty).
+    dynamics: OracleTerms,
     /// [`Oracle::step_motion_terms`]: each arm's `Jdot_k` columns (m x n_k).
     jdot_cols: Vec<DMatrix<f64>>,
 }
@@ -125,6 +127,7 @@ impl Oracle {
             terms: OracleTerms::default(),
             ma: vec![0.0; nv],
             qfrc: vec![0.0; nv],
+            dynamics: OracleTerms::default(),
             jdot_cols: scene.layout().arms.iter().map(|a| DMatrix::zeros(scene.layout().task.dim(), a.dof_adr.len())).collect(),
         })
     }
@@ -178,7 +181,7 @@ impl Oracle {
     pub fn evaluate_terms(&mut self, qpos: &[f64], qvel: &[f64], qacc: &[f64]) -> Result<&OracleTerms, OracleError> {
         self.inverse_at(qpos, qvel, qacc)?;
         let data = &self.data;
-        fill_terms(&self.layout, data.model(), data, data.qfrc_inverse(), &mut self.terms);
+        fill_terms(&self.layout, data.model(), data, data.qfrc_inverse(), true, &mut self.terms);
         Ok(&self.terms)
     }
 
@@ -196,6 +199,26 @@ impl Oracle {
     /// [`OracleError::ModelMismatch`] for data of another model; [`OracleError::Length`] or
     /// [`OracleError::NonFinite`] for a bad `qacc` (MuJoCo never sees it).
     pub fn step_terms<M: ModelType>(&mut self, data: &MjData<M>, qacc: &[f64]) -> Result<&OracleTerms, OracleError> {
+        self.step_qfrc(data, qacc)?;
+        fill_terms(&self.layout, data.model(), data, &self.qfrc, true, &mut self.terms);
+        Ok(&self.terms)
+    }
+
+    /// The `C_k` (per arm, n_k) and `w_obj` (m) of [`Oracle::step_terms`], bit for bit, without
+    /// the Jacobians (the controller of `control.model: mujoco` has them from
+    /// [`Oracle::step_motion_terms`]); in a buffer of their own, so that [`Oracle::terms`] keeps
+    /// the last recorded tick's.
+    ///
+    /// # Errors
+    /// As [`Oracle::step_terms`].
+    pub fn step_dynamics_terms<M: ModelType>(&mut self, data: &MjData<M>, qacc: &[f64]) -> Result<(&[DVector<f64>], &DVector<f64>), OracleError> {
+        self.step_qfrc(data, qacc)?;
+        fill_terms(&self.layout, data.model(), data, &self.qfrc, false, &mut self.dynamics);
+        Ok((&self.dynamics.biases, &self.dynamics.object_wrench))
+    }
+
+    /// `qfrc = qfrc_bias + (M qacc - qfrc_passive - 0)` into `self.qfrc` (see [`Oracle::step_terms`]).
+    fn step_qfrc<M: ModelType>(&mut self, data: &MjData<M>, qacc: &[f64]) -> Result<(), OracleError> {
         let lay = &self.layout;
         let model = data.model();
         let sizes = [(model.nq() as usize, lay.nq), (model.nv() as usize, lay.nv), (model.nbody() as usize, lay.nbody)];
@@ -220,8 +243,7 @@ impl Oracle {
             // qfrc_bias) plus M qacc - qfrc_passive - qfrc_constraint, the last 0 (no rows).
             self.qfrc[i] = bias[i] + (self.ma[i] - passive[i] - 0.0);
         }
-        fill_terms(lay, model, data, &self.qfrc, &mut self.terms);
-        Ok(&self.terms)
+        Ok(())
     }
 
     /// Arm `k`'s `J_k` (m x n_k, into `jacobian`) and `Jdot_k qdot_k` (m, into `jdot_qdot`) read
@@ -341,8 +363,9 @@ fn object_block(lay: &Layout, xmat: &[f64; 9], v: &[f64]) -> DVector<f64> {
 }
 
 /// [`OracleTerms`] at the state of `data` (its kinematics and `cdof`), `qfrc` the inverse
-/// dynamics there (nv): every arm's `J_k` ([`chain_jacobian`]) and `C_k`, and `w_obj`.
-fn fill_terms<M: ModelType>(lay: &Layout, model: &MjModel, data: &MjData<M>, qfrc: &[f64], out: &mut OracleTerms) {
+/// dynamics there (nv): every arm's `J_k` ([`chain_jacobian`]; only when `jacobians`) and
+/// `C_k`, and `w_obj`.
+fn fill_terms<M: ModelType>(lay: &Layout, model: &MjModel, data: &MjData<M>, qfrc: &[f64], jacobians: bool, out: &mut OracleTerms) {
     let (m, na) = (lay.task.dim(), lay.arms.len());
     out.jacobians.resize_with(na, || DMatrix::zeros(0, 0));
     out.biases.resize_with(na, || DVector::zeros(0));
@@ -350,14 +373,16 @@ fn fill_terms<M: ModelType>(lay: &Layout, model: &MjModel, data: &MjData<M>, qfr
     let o = data.xpos()[ob];
     for ((arm, jac), bias) in lay.arms.iter().zip(&mut out.jacobians).zip(&mut out.biases) {
         let n = arm.dof_adr.len();
-        if jac.shape() != (m, n) {
-            *jac = DMatrix::zeros(m, n);
+        if jacobians {
+            if jac.shape() != (m, n) {
+                *jac = DMatrix::zeros(m, n);
+            }
+            chain_jacobian(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, jac);
         }
-        chain_jacobian(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, jac);
         if bias.len() != n {
             *bias = DVector::zeros(n);
         }
-        for (b, &d) in bias.iter_mut().zip(&arm.dof_adr) {
+        for (b, &d) in bias.as_mut_slice().iter_mut().zip(&arm.dof_adr) {
             *b = qfrc[d];
         }
     }
@@ -379,7 +404,7 @@ pub fn chain_jacobian<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usi
     let rows = task.rows();
     let m = rows.len();
     assert_eq!(out.shape(), (m, cols.len()), "chain_jacobian: out must be m x cols");
-    out.fill(0.0);
+    out.as_mut_slice().fill(0.0);
     let com = data.subtree_com()[model.body_rootid()[body] as usize];
     let offset = [point[0] - com[0], point[1] - com[1], point[2] - com[2]];
     let cdof = data.cdof();
@@ -458,7 +483,7 @@ fn chain_jdot_qdot<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usize,
     let m = rows.len();
     assert_eq!(out.len(), m, "chain_jdot_qdot: out must have m entries");
     assert_eq!(scratch.shape(), (m, cols.len()), "chain_jdot_qdot: scratch must be m x cols");
-    scratch.fill(0.0);
+    scratch.as_mut_slice().fill(0.0);
     let com = data.subtree_com()[model.body_rootid()[body] as usize];
     let offset = [point[0] - com[0], point[1] - com[1], point[2] - com[2]];
     let cv = &data.cvel()[body];

@@ -193,7 +193,8 @@ fn evaluate_terms_equal_evaluate_bit_for_bit() {
 /// and velocity stages) instead of running `mj_inverse` on the oracle's data: the same `J_k`, `C_k` and `w_obj` to the last
 /// bit, on spatial, planar, 7-DOF and mixed scenes (armature and damping included) at random
 /// states; so are `J_k` and `Jdot_k qdot_k` (`step_motion_terms`, `control.model: mujoco`)
-/// against `evaluate`'s `mj_jac` and `mj_jacDot`.
+/// against `evaluate`'s `mj_jac` and `mj_jacDot`, and `C_k` and `w_obj` of
+/// `step_dynamics_terms` (the controller's, without the Jacobians).
 #[test]
 fn step_terms_equal_evaluate_terms_bit_for_bit() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
@@ -213,6 +214,10 @@ fn step_terms_equal_evaluate_terms_bit_for_bit() {
             let reference = oracle.evaluate_terms(&qpos, &qvel, &qacc).unwrap().clone();
             assert!(reference.biases.iter().any(|b| b.iter().any(|v| v.abs() > 1e-3)), "{}: zero C_k", scene.file);
             assert_eq!(from_step, reference, "{}: step_terms differ from evaluate_terms", scene.file);
+            // The controller's variant without the Jacobians; `terms()` keeps step_terms'.
+            let (biases, object_wrench) = oracle.step_dynamics_terms(&sim, &qacc).unwrap();
+            assert_eq!((biases, object_wrench), (&reference.biases[..], &reference.object_wrench), "{}: step_dynamics_terms", scene.file);
+            assert_eq!(oracle.terms(), &reference, "{}: step_dynamics_terms overwrote terms()", scene.file);
             compared += reference.biases.len();
             // `J_k` and `Jdot_k qdot_k` of the simulation's stages (`control.model: mujoco`).
             let snap = oracle.evaluate(&qpos, &qvel, &qacc).unwrap();

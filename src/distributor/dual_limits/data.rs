@@ -325,7 +325,7 @@ pub(crate) fn zero_torque_multipliers<'a>(problem: &Problem, out: &'a mut Option
         } else if v[k].len() != a.joints() {
             v[k] = DVector::zeros(a.joints());
         } else {
-            v[k].fill(0.0);
+            v[k].as_mut_slice().fill(0.0);
         }
     }
     v

@@ -193,8 +193,10 @@ where
     let mut s: f64 = 0.0;
     for ((arm, fk), o) in problem.arms().iter().zip(f).zip(&r.offset) {
         let Some(lim) = &arm.torque_limit else { continue };
-        for (col, (b, t)) in arm.jacobian.as_slice().chunks_exact(m).zip(arm.bias.iter().zip(lim.iter())) {
-            let tau: f64 = b + col.iter().zip(fk.iter().zip(o.iter())).map(|(j, (x, y))| j * (x - y)).sum::<f64>();
+        // (Slices, not nalgebra's strided iterators: the same operations, a third of the instructions.)
+        let (fk, o) = (fk.as_slice(), o.as_slice());
+        for (col, (b, t)) in arm.jacobian.as_slice().chunks_exact(m).zip(arm.bias.as_slice().iter().zip(lim.as_slice())) {
+            let tau: f64 = b + col.iter().zip(fk.iter().zip(o)).map(|(j, (x, y))| j * (x - y)).sum::<f64>();
             s = s.max(tau.abs() / t);
         }
     }
