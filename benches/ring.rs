@@ -18,8 +18,9 @@
 //!   before 2026-12-17.
 //!
 //! It prints the median over rounds of the wall time per step (us), the real-time factor
-//! (simulated over wall time), the harness over the bare loop (replayed controls; and over the
-//! held-controls loop), and the per-step cost of the
+//! (simulated over wall time), the harness over the bare loop (replayed controls: the ratio of
+//! the medians, and the median of each round's own ratio, which a shared machine's drift between
+//! rounds disturbs less; and over the held-controls loop), and the per-step cost of the
 //! largest ring over the smallest. Targets (issue 12): 64 arms at 1x real time or faster,
 //! 64/3 per-step ratio at most 25, harness/bare at most 1.3 at 3, 16 and 64 arms.
 //!
@@ -229,18 +230,21 @@ fn main() {
         eprintln!("round {} of {rounds} done", r + 1);
     }
     println!(
-        "| arms | nv | bare us/step | harness us/step | harness real-time factor | harness / bare | bare, held controls, us/step | harness / bare held |{}",
+        "| arms | nv | bare us/step | harness us/step | harness real-time factor | harness / bare | harness / bare, median of the rounds' ratios | bare, held controls, us/step | harness / bare held |{}",
         if object_last { " bare held, object last, us/step |" } else { "" }
     );
-    println!("|---|---|---|---|---|---|---|---|{}", if object_last { "---|" } else { "" });
+    println!("|---|---|---|---|---|---|---|---|---|{}", if object_last { "---|" } else { "" });
     let mut per_step = Vec::new();
     for e in &mut entries {
         let n = e.steps as f64;
+        // The round's own harness / bare (the two entries run back to back), before sorting.
+        let mut paired: Vec<f64> = e.times[1].iter().zip(&e.times[0]).map(|(h, b)| h / b).collect();
+        let paired = median(&mut paired);
         let b = median(&mut e.times[0]) / n * 1e6;
         let h = median(&mut e.times[1]) / n * 1e6;
         let held = median(&mut e.times[2]) / n * 1e6;
         let last = if object_last { format!(" {:.1} |", median(&mut e.times[3]) / n * 1e6) } else { String::new() };
-        println!("| {} | {} | {b:.1} | {h:.1} | {:.2} | {:.2} | {held:.1} | {:.2} |{last}", e.arms, e.nv, e.dt * 1e6 / h, h / b, h / held);
+        println!("| {} | {} | {b:.1} | {h:.1} | {:.2} | {:.2} | {paired:.2} | {held:.1} | {:.2} |{last}", e.arms, e.nv, e.dt * 1e6 / h, h / b, h / held);
         per_step.push((e.arms, b, h));
     }
     if let (Some(&(n0, b0, h0)), Some(&(n1, b1, h1))) = (per_step.first(), per_step.last())

@@ -501,8 +501,20 @@ fn chain_jdot_qdot<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usize,
         put_rows(&col, rows, &mut cols_out[c * m..(c + 1) * m]);
     }
     // Times qvel, added in the order of `cols` (nalgebra's column-by-column product).
-    out.fill(0.0);
     let qvel = data.qvel();
+    if m == 6 {
+        // The same sums on a fixed-size accumulator (unrolled, no bounds checks).
+        let mut acc = [0.0; 6];
+        for (col, &c) in cols_out.chunks_exact(6).zip(cols) {
+            let qd = qvel[c];
+            for (a, &v) in acc.iter_mut().zip(col) {
+                *a += v * qd;
+            }
+        }
+        out.copy_from_slice(&acc);
+        return;
+    }
+    out.fill(0.0);
     for (col, &c) in cols_out.chunks_exact(m).zip(cols) {
         let qd = qvel[c];
         for (o, &v) in out.iter_mut().zip(col) {
