@@ -248,8 +248,8 @@ impl Oracle {
 
     /// Arm `k`'s `J_k` (m x n_k, into `jacobian`) and `Jdot_k qdot_k` (m, into `jdot_qdot`) read
     /// from a running simulation's own `data` after `mj_step1` (its `cdof`, `cdof_dot`, `cvel`
-    /// and `subtree_com` at its `qpos` and `qvel`): [`chain_jacobian`] and `chain_jdot_qdot` at
-    /// `O` on the arm's end-effector body: [`Oracle::evaluate`]'s `jacobian` and `jdot_qdot` at
+    /// and `subtree_com` at its `qpos` and `qvel`): `chain_motion` ([`chain_jacobian`], and
+    /// `mj_jacDot` times `qvel`, in one walk up the chain) at `O` on the arm's end-effector body: [`Oracle::evaluate`]'s `jacobian` and `jdot_qdot` at
     /// that state bit for bit (tests/sim/oracle_terms.rs, five scenes), without the oracle's own
     /// position and velocity passes nor `mj_jacDot`'s two cleared 3 x nv outputs
     /// (`control.model: mujoco`).
@@ -268,8 +268,7 @@ impl Oracle {
         let arm = &lay.arms[k];
         assert_eq!(jdot_qdot.len(), lay.task.dim(), "step_motion_terms: jdot_qdot must have m entries");
         let o = data.xpos()[lay.object.body];
-        chain_jacobian(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, jacobian);
-        chain_jdot_qdot(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, &mut self.jdot_cols[k], jdot_qdot);
+        chain_motion(model, data, arm.ee_body, &o, &arm.dof_adr, lay.task, jacobian, &mut self.jdot_cols[k], jdot_qdot);
         Ok(())
     }
 
@@ -464,9 +463,10 @@ fn chain_columns<'a>(model: &'a MjModel, body: usize, cols: &'a [usize]) -> impl
     })
 }
 
-/// `Jdot qdot` (rows of `task`, m) of the world point `point` attached to body `body`,
-/// summed over the dofs `cols` (`scratch`: m x cols.len(), its columns on return) (m/s^2; rad/s^2, world frame): MuJoCo's `mj_jacDot`
-/// (engine_support.c, 3.17) column by column, `jacr = cdof_dot_ang` and
+/// [`chain_jacobian`] into `jacobian` (m x cols.len()) and, in the same walk up the chain,
+/// `Jdot qdot` (rows of `task`, m, into `out`) of the world point `point` attached to body `body`,
+/// summed over the dofs `cols` (`scratch`: m x cols.len(), the `Jdot` columns on return;
+/// m/s^2 and rad/s^2, world frame): MuJoCo's `mj_jacDot` (engine_support.c, 3.17) column by column, `jacr = cdof_dot_ang` and
 /// `jacp = cdof_dot_lin + cdof_dot_ang x offset + cdof_ang x pvel_lin` with `offset` the point
 /// relative to the root's `subtree_com` and `pvel_lin = cvel_lin - offset x cvel_ang` the point's
 /// velocity (`mju_transformSpatial`), each column times `qvel` and added in the order of `cols`,
@@ -476,13 +476,25 @@ fn chain_columns<'a>(model: &'a MjModel, body: usize, cols: &'a [usize]) -> impl
 /// `mj_comPos` and `mj_comVel` at the state (`mj_step1`).
 ///
 /// # Panics
-/// When `out` is not m long or an index is out of range (programming errors).
-#[allow(clippy::too_many_arguments)] // the arguments of `chain_jacobian` plus the two buffers
-fn chain_jdot_qdot<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usize, point: &[f64; 3], cols: &[usize], task: TaskSpace, scratch: &mut DMatrix<f64>, out: &mut [f64]) {
+/// When a buffer has the wrong shape or an index is out of range (programming errors).
+#[allow(clippy::too_many_arguments)] // the arguments of `chain_jacobian` plus the three outputs
+fn chain_motion<M: ModelType>(
+    model: &MjModel,
+    data: &MjData<M>,
+    body: usize,
+    point: &[f64; 3],
+    cols: &[usize],
+    task: TaskSpace,
+    jacobian: &mut DMatrix<f64>,
+    scratch: &mut DMatrix<f64>,
+    out: &mut [f64],
+) {
     let rows = task.rows();
     let m = rows.len();
-    assert_eq!(out.len(), m, "chain_jdot_qdot: out must have m entries");
-    assert_eq!(scratch.shape(), (m, cols.len()), "chain_jdot_qdot: scratch must be m x cols");
+    assert_eq!(out.len(), m, "chain_motion: out must have m entries");
+    assert_eq!(jacobian.shape(), (m, cols.len()), "chain_motion: jacobian must be m x cols");
+    assert_eq!(scratch.shape(), (m, cols.len()), "chain_motion: scratch must be m x cols");
+    jacobian.as_mut_slice().fill(0.0);
     scratch.as_mut_slice().fill(0.0);
     let com = data.subtree_com()[model.body_rootid()[body] as usize];
     let offset = [point[0] - com[0], point[1] - com[1], point[2] - com[2]];
@@ -491,12 +503,17 @@ fn chain_jdot_qdot<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usize,
     let dxw = cross3(&offset, &[cv[0], cv[1], cv[2]]);
     let pvel = [cv[3] - dxw[0], cv[4] - dxw[1], cv[5] - dxw[2]];
     let (cdof, cdof_dot) = (data.cdof(), data.cdof_dot());
-    let cols_out = scratch.as_mut_slice();
-    // mj_jacDot's columns (a dof off the chain keeps its zeros).
+    let (jac_out, cols_out) = (jacobian.as_mut_slice(), scratch.as_mut_slice());
+    // One walk up the chain: `mj_jac`'s column and `mj_jacDot`'s (a dof off the chain keeps
+    // its zeros).
     for (d, c) in chain_columns(model, body, cols) {
         let (v, vd) = (&cdof[d], &cdof_dot[d]);
+        let ang = [v[0], v[1], v[2]];
+        let tmp = cross3(&ang, &offset);
+        let col = [v[3] + tmp[0], v[4] + tmp[1], v[5] + tmp[2], v[0], v[1], v[2]];
+        put_rows(&col, rows, &mut jac_out[c * m..(c + 1) * m]);
         let t1 = cross3(&[vd[0], vd[1], vd[2]], &offset);
-        let t2 = cross3(&[v[0], v[1], v[2]], &pvel);
+        let t2 = cross3(&ang, &pvel);
         let col = [vd[3] + t1[0] + t2[0], vd[4] + t1[1] + t2[1], vd[5] + t1[2] + t2[2], vd[0], vd[1], vd[2]];
         put_rows(&col, rows, &mut cols_out[c * m..(c + 1) * m]);
     }

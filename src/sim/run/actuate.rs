@@ -20,11 +20,18 @@ pub(super) const CLAMP_TOLERANCE: f64 = 1e-9;
 ///
 /// # Errors
 /// A control that is not finite or beyond MuJoCo's `mjMAXVAL` (1e10), which MuJoCo would
-/// silently replace by zero (`mjWARN_BADCTRL`): nothing is written then, and the run stops.
+/// silently replace by zero (`mjWARN_BADCTRL`): the run stops before `mj_step2`, so MuJoCo
+/// never steps with it (the controls before it in `ctrl` are this step's, never integrated).
 pub(super) fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torques: &[DVector<f64>], clamped: &mut [bool]) -> Result<bool, String> {
-    for (p, tau) in plan.arms.iter().zip(torques) {
+    // One pass: each control is checked as it is written. On an error the step stops before
+    // `mj_step2`, so MuJoCo never integrates the partly written controls (nor does a tick or
+    // a frame record them).
+    let mut any = false;
+    let ctrl = data.ctrl_mut();
+    for ((p, tau), c) in plan.arms.iter().zip(torques).zip(clamped.iter_mut()) {
+        *c = false;
         for (j, (drv, &x)) in p.drives.iter().zip(tau.as_slice()).enumerate() {
-            let u = x / drv.scale;
+            let mut u = x / drv.scale;
             if u.is_nan() || u.abs() > mjMAXVAL {
                 return Err(format!(
                     "arm `{}` joint {j}: torque {x:.3e} is not finite or beyond what MuJoCo accepts ({mjMAXVAL:e}); \
@@ -32,14 +39,6 @@ pub(super) fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torque
                     p.name
                 ));
             }
-        }
-    }
-    let mut any = false;
-    let ctrl = data.ctrl_mut();
-    for ((p, tau), c) in plan.arms.iter().zip(torques).zip(clamped.iter_mut()) {
-        *c = false;
-        for (drv, &x) in p.drives.iter().zip(tau.as_slice()) {
-            let mut u = x / drv.scale;
             if let Some((lo, hi)) = drv.range {
                 let v = u.clamp(lo, hi);
                 *c |= (v - u).abs() > CLAMP_TOLERANCE * lo.abs().max(hi.abs());
@@ -52,10 +51,8 @@ pub(super) fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torque
     Ok(any)
 }
 
-/// Why the state after `mj_step2` has diverged, if it has: a non-finite `qpos`/`qvel`, or
-/// MuJoCo's bad-acceleration warning (auto-reset is off, so the state is kept as it is).
 pub(super) fn mujoco_divergence(data: &MjData<Box<MjModel>>) -> Option<&'static str> {
-    if !data.qpos().iter().chain(data.qvel()).all(|v| v.is_finite()) {
+    if !(crate::distributor::error::all_finite(data.qpos()) && crate::distributor::error::all_finite(data.qvel())) {
         Some("non-finite state")
     } else if data.warning()[mjtWarning::mjWARN_BADQACC as usize].number > 0 {
         Some("MuJoCo reported a bad acceleration (mjWARN_BADQACC)")
