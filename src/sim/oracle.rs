@@ -466,13 +466,14 @@ fn chain_columns<'a>(model: &'a MjModel, body: usize, cols: &'a [usize]) -> impl
 /// [`chain_jacobian`] into `jacobian` (m x cols.len()) and, in the same walk up the chain,
 /// `Jdot qdot` (rows of `task`, m, into `out`) of the world point `point` attached to body `body`,
 /// summed over the dofs `cols` (`scratch`: m x cols.len(), the `Jdot` columns on return;
-/// m/s^2 and rad/s^2, world frame): MuJoCo's `mj_jacDot` (engine_support.c, 3.17) column by column, `jacr = cdof_dot_ang` and
+/// m/s^2 and rad/s^2, world frame): MuJoCo's `mj_jacDot` (engine_support.c, 3.17) column by
+/// column, `jacr = cdof_dot_ang` and
 /// `jacp = cdof_dot_lin + cdof_dot_ang x offset + cdof_ang x pvel_lin` with `offset` the point
 /// relative to the root's `subtree_com` and `pvel_lin = cvel_lin - offset x cvel_ang` the point's
 /// velocity (`mju_transformSpatial`), each column times `qvel` and added in the order of `cols`,
 /// as nalgebra's product of `mj_jacDot`'s output with `qvel` in [`Oracle::evaluate`]. A dof
-/// off the chain adds nothing. Hinge and slide dofs only (an arm's: a ball or free joint's
-/// `cdof_dot` would need `mj_jacDot`'s quaternion correction). Needs `mj_kinematics`,
+/// off the chain adds nothing. Hinge and slide dofs only (an arm's, which the scene layout
+/// enforces: a ball or free joint's `cdof_dot` would need `mj_jacDot`'s quaternion correction). Needs `mj_kinematics`,
 /// `mj_comPos` and `mj_comVel` at the state (`mj_step1`).
 ///
 /// # Panics
