@@ -47,6 +47,19 @@ pub fn object_state(lay: &Layout, xpos: &[[f64; 3]], xquat: &[[f64; 4]], qvel: &
     (pose, twist)
 }
 
+/// MuJoCo's `qacc` (nv, into `qacc`; zero off the arms and the object) commanded by the
+/// controller: each arm's `qddot_k` (`arms`, the last [`Controller::compute`]'s) and the
+/// object's acceleration `[a_O; wdot]` (world, [`object_qacc`] with the object's rotation `rot`).
+pub fn commanded_qacc(lay: &Layout, arms: &[ArmTerms], rot: &nalgebra::Matrix3<f64>, accel: &Vector6<f64>, qacc: &mut [f64]) {
+    qacc.fill(0.0);
+    for (a, t) in lay.arms.iter().zip(arms) {
+        for (&d, &x) in a.dof_adr.iter().zip(&t.qdd) {
+            qacc[d] = x;
+        }
+    }
+    object_qacc(lay, rot, accel, qacc);
+}
+
 /// Write the object's part of a MuJoCo `qacc` for the acceleration `[a_O; wdot]` (world).
 pub fn object_qacc(lay: &Layout, rot: &nalgebra::Matrix3<f64>, accel: &Vector6<f64>, qacc: &mut [f64]) {
     match &lay.object.joints {
@@ -168,7 +181,6 @@ impl Controller {
                 // MuJoCo's terms of the simulation's own state (its mj_step1 stages): `J_k` and
                 // `Jdot_k qdot_k`, the joint accelerations, then `C_k` and `w_obj` at the
                 // commanded `qacc` (the numbers of `Oracle::evaluate` at this state, bit for bit).
-                qacc.fill(0.0);
                 let mut jdqd = [0.0; 6];
                 for (k, a) in lay.arms.iter().enumerate() {
                     let t = &mut self.arms[k];
@@ -184,11 +196,8 @@ impl Controller {
                     let jac = &t.jacobian;
                     joint_acceleration_projected(|r, c| jac[(r, c)], m, a.n_joints(), &rhs[..m], &t.null, &mut t.qdd)
                         .map_err(|SingularJacobian { pivot_ratio }| ControlError::Singular { arm: a.name.clone(), ratio: pivot_ratio })?;
-                    for j in 0..a.n_joints() {
-                        qacc[a.dof_adr[j]] = t.qdd[j];
-                    }
                 }
-                object_qacc(lay, &pose.rot, accel, qacc);
+                commanded_qacc(lay, &self.arms, &pose.rot, accel, qacc);
                 let (biases, object_wrench) = oracle.step_dynamics_terms(data, qacc)?;
                 for (t, b) in self.arms.iter_mut().zip(biases) {
                     t.bias.copy_from_slice(b.as_slice());

@@ -219,13 +219,9 @@ impl Oracle {
 
     /// `qfrc = qfrc_bias + (M qacc - qfrc_passive - 0)` into `self.qfrc` (see [`Oracle::step_terms`]).
     fn step_qfrc<M: ModelType>(&mut self, data: &MjData<M>, qacc: &[f64]) -> Result<(), OracleError> {
-        let lay = &self.layout;
         let model = data.model();
-        let sizes = [(model.nq() as usize, lay.nq), (model.nv() as usize, lay.nv), (model.nbody() as usize, lay.nbody)];
-        if sizes.iter().any(|(a, b)| a != b) {
-            return Err(OracleError::ModelMismatch { file: self.file.clone(), reason: format!("(nq, nv, nbody) differ: {sizes:?}") });
-        }
-        let nv = lay.nv;
+        self.check_sizes(model)?;
+        let nv = self.layout.nv;
         if qacc.len() != nv {
             return Err(OracleError::Length { file: self.file.clone(), what: "qacc", expected: nv, got: qacc.len() });
         }
@@ -233,7 +229,6 @@ impl Oracle {
             let j = model.dof_jntid()[index] as usize;
             return Err(OracleError::NonFinite { file: self.file.clone(), what: "qacc", index, joint: obj_name(model, MjtObjBase::mjOBJ_JOINT, j) });
         }
-        let nv = model.nv() as usize;
         // SAFETY: model and data belong together (sizes checked); `ma` and `qacc` hold nv
         // entries; mj_mulM reads `qM` (built by mj_step1's position stage).
         unsafe { mj_mulM(model.ffi(), data.ffi(), self.ma.as_mut_ptr(), qacc.as_ptr()) };
@@ -249,10 +244,10 @@ impl Oracle {
     /// Arm `k`'s `J_k` (m x n_k, into `jacobian`) and `Jdot_k qdot_k` (m, into `jdot_qdot`) read
     /// from a running simulation's own `data` after `mj_step1` (its `cdof`, `cdof_dot`, `cvel`
     /// and `subtree_com` at its `qpos` and `qvel`): `chain_motion` ([`chain_jacobian`], and
-    /// `mj_jacDot` times `qvel`, in one walk up the chain) at `O` on the arm's end-effector body: [`Oracle::evaluate`]'s `jacobian` and `jdot_qdot` at
-    /// that state bit for bit (tests/sim/oracle_terms.rs, five scenes), without the oracle's own
-    /// position and velocity passes nor `mj_jacDot`'s two cleared 3 x nv outputs
-    /// (`control.model: mujoco`).
+    /// `mj_jacDot` times `qvel`, in one walk up the chain) at `O` on the arm's end-effector
+    /// body: [`Oracle::evaluate`]'s `jacobian` and `jdot_qdot` at that state bit for bit
+    /// (tests/sim/oracle_terms.rs, five scenes), without the oracle's own position and velocity
+    /// passes nor `mj_jacDot`'s two cleared 3 x nv outputs (`control.model: mujoco`).
     ///
     /// # Errors
     /// [`OracleError::ModelMismatch`] for data of another model.
@@ -261,10 +256,7 @@ impl Oracle {
     /// When `k` is not an arm of the scene, `jacobian` is not m x n_k or `jdot_qdot` not m long.
     pub fn step_motion_terms<M: ModelType>(&mut self, data: &MjData<M>, k: usize, jacobian: &mut DMatrix<f64>, jdot_qdot: &mut [f64]) -> Result<(), OracleError> {
         let (lay, model) = (&self.layout, data.model());
-        let sizes = [(model.nq() as usize, lay.nq), (model.nv() as usize, lay.nv), (model.nbody() as usize, lay.nbody)];
-        if sizes.iter().any(|(a, b)| a != b) {
-            return Err(OracleError::ModelMismatch { file: self.file.clone(), reason: format!("(nq, nv, nbody) differ: {sizes:?}") });
-        }
+        self.check_sizes(model)?;
         let arm = &lay.arms[k];
         assert_eq!(jdot_qdot.len(), lay.task.dim(), "step_motion_terms: jdot_qdot must have m entries");
         let o = data.xpos()[lay.object.body];
@@ -275,6 +267,17 @@ impl Oracle {
     /// The terms of the last [`Oracle::evaluate_terms`] or [`Oracle::step_terms`].
     pub fn terms(&self) -> &OracleTerms {
         &self.terms
+    }
+
+    /// [`OracleError::ModelMismatch`] unless `model` (of a simulation's data) has this scene's
+    /// `nq`, `nv` and `nbody`.
+    fn check_sizes(&self, model: &MjModel) -> Result<(), OracleError> {
+        let lay = &self.layout;
+        let sizes = [(model.nq() as usize, lay.nq), (model.nv() as usize, lay.nv), (model.nbody() as usize, lay.nbody)];
+        if sizes.iter().any(|(a, b)| a != b) {
+            return Err(OracleError::ModelMismatch { file: self.file.clone(), reason: format!("(nq, nv, nbody) differ: {sizes:?}") });
+        }
+        Ok(())
     }
 
     /// Validate the state, set it and run `mj_inverse`.
@@ -409,12 +412,17 @@ pub fn chain_jacobian<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usi
     let cdof = data.cdof();
     let out = out.as_mut_slice();
     for (d, c) in chain_columns(model, body, cols) {
-        let v = &cdof[d];
-        // mju_cross(tmp, cdof, offset), then jacp = cdof[3..6] + tmp, jacr = cdof[0..3].
-        let tmp = cross3(&[v[0], v[1], v[2]], &offset);
-        let col = [v[3] + tmp[0], v[4] + tmp[1], v[5] + tmp[2], v[0], v[1], v[2]];
-        put_rows(&col, rows, &mut out[c * m..(c + 1) * m]);
+        put_rows(&jacobian_column(&cdof[d], &offset), rows, &mut out[c * m..(c + 1) * m]);
     }
+}
+
+/// `mj_jac`'s column `[jacp; jacr]` of the dof whose `cdof` is `v` (rot:lin) at the point
+/// `offset` from the root's `subtree_com`: `mju_cross(tmp, cdof, offset)`, then
+/// `jacp = cdof[3..6] + tmp`, `jacr = cdof[0..3]`.
+#[inline(always)]
+fn jacobian_column(v: &[f64; 6], offset: &[f64; 3]) -> [f64; 6] {
+    let tmp = cross3(&[v[0], v[1], v[2]], offset);
+    [v[3] + tmp[0], v[4] + tmp[1], v[5] + tmp[2], v[0], v[1], v[2]]
 }
 
 /// `a x b` in `mji_cross`'s order of operations.
@@ -473,8 +481,8 @@ fn chain_columns<'a>(model: &'a MjModel, body: usize, cols: &'a [usize]) -> impl
 /// velocity (`mju_transformSpatial`), each column times `qvel` and added in the order of `cols`,
 /// as nalgebra's product of `mj_jacDot`'s output with `qvel` in [`Oracle::evaluate`]. A dof
 /// off the chain adds nothing. Hinge and slide dofs only (an arm's, which the scene layout
-/// enforces: a ball or free joint's `cdof_dot` would need `mj_jacDot`'s quaternion correction). Needs `mj_kinematics`,
-/// `mj_comPos` and `mj_comVel` at the state (`mj_step1`).
+/// enforces: a ball or free joint's `cdof_dot` would need `mj_jacDot`'s quaternion
+/// correction). Needs `mj_kinematics`, `mj_comPos` and `mj_comVel` at the state (`mj_step1`).
 ///
 /// # Panics
 /// When a buffer has the wrong shape or an index is out of range (programming errors).
@@ -509,12 +517,9 @@ fn chain_motion<M: ModelType>(
     // its zeros).
     for (d, c) in chain_columns(model, body, cols) {
         let (v, vd) = (&cdof[d], &cdof_dot[d]);
-        let ang = [v[0], v[1], v[2]];
-        let tmp = cross3(&ang, &offset);
-        let col = [v[3] + tmp[0], v[4] + tmp[1], v[5] + tmp[2], v[0], v[1], v[2]];
-        put_rows(&col, rows, &mut jac_out[c * m..(c + 1) * m]);
+        put_rows(&jacobian_column(v, &offset), rows, &mut jac_out[c * m..(c + 1) * m]);
         let t1 = cross3(&[vd[0], vd[1], vd[2]], &offset);
-        let t2 = cross3(&ang, &pvel);
+        let t2 = cross3(&[v[0], v[1], v[2]], &pvel);
         let col = [vd[3] + t1[0] + t2[0], vd[4] + t1[1] + t2[1], vd[5] + t1[2] + t2[2], vd[0], vd[1], vd[2]];
         put_rows(&col, rows, &mut cols_out[c * m..(c + 1) * m]);
     }

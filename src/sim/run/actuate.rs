@@ -51,6 +51,8 @@ pub(super) fn write_ctrl(plan: &RunPlan, data: &mut MjData<Box<MjModel>>, torque
     Ok(any)
 }
 
+/// Why the state after `mj_step2` has diverged, if it has: a non-finite `qpos`/`qvel`, or
+/// MuJoCo's bad-acceleration warning (auto-reset is off, so the state is kept as it is).
 pub(super) fn mujoco_divergence(data: &MjData<Box<MjModel>>) -> Option<&'static str> {
     if !(crate::distributor::error::all_finite(data.qpos()) && crate::distributor::error::all_finite(data.qvel())) {
         Some("non-finite state")

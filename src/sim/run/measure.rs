@@ -8,7 +8,7 @@
 use mujoco_rs::prelude::*;
 use nalgebra::{DVector, Vector6};
 
-use crate::sim::controller::{ControlError, Controller, object_qacc};
+use crate::sim::controller::{ControlError, Controller, commanded_qacc};
 use crate::sim::oracle::{Oracle, OracleTerms, weld_wrenches};
 use super::ArmTick;
 use crate::sim::run::plan::RunPlan;
@@ -31,14 +31,7 @@ pub(crate) fn oracle_terms(
     pose: &Pose,
     qacc_cmd: &mut [f64],
 ) -> Result<(), ControlError> {
-    let lay = plan.scene.layout();
-    qacc_cmd.fill(0.0);
-    for (a, t) in lay.arms.iter().zip(&ctl.arms) {
-        for j in 0..a.n_joints() {
-            qacc_cmd[a.dof_adr[j]] = t.qdd[j];
-        }
-    }
-    object_qacc(lay, &pose.rot, accel, qacc_cmd);
+    commanded_qacc(plan.scene.layout(), &ctl.arms, &pose.rot, accel, qacc_cmd);
     oracle.step_terms(data, qacc_cmd)?;
     Ok(())
 }
