@@ -53,7 +53,7 @@
 //! |---|---|
 //! | `dual/phi.rs` | the evaluator of `phi(u)` and its derivatives (shared with `balanced.rs`) |
 //! | `dual/newton.rs` | the projected Newton iteration and its dense N x N Cholesky solves |
-//! | `dual/solve.rs` | `dual_with`: fast path, feasibility certificate, zero caps, fallbacks |
+//! | `dual/solve.rs` | `dual_into`: fast path, feasibility certificate, zero caps, fallbacks |
 
 mod newton;
 mod phi;
@@ -61,4 +61,4 @@ mod solve;
 
 pub(crate) use newton::{FLAT, chol_regularised, chol_solve};
 pub(crate) use phi::Phi;
-pub(crate) use solve::dual_with;
+pub(crate) use solve::dual_into;

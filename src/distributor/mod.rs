@@ -281,9 +281,9 @@ where
         Method::Dual if problem.has_torque_limits() => {
             dual_limits::dual_limited(problem, reduced, settings, phi, warm_state, warm, sol);
         }
-        // Without caps `dual_with` returns the closed form (36): written in place.
+        // Without caps `dual_into` writes the closed form (36).
         Method::Dual if !problem.has_caps() => closed_form::unconstrained_into(reduced, sol),
-        Method::Dual => *sol = dual::dual_with(reduced, settings, phi),
+        Method::Dual => dual::dual_into(reduced, settings, phi, sol),
         Method::Socp => *sol = conic::socp(problem, reduced, settings),
         Method::Balanced => *sol = balanced::balanced_with(reduced, settings, phi),
     }

@@ -355,12 +355,26 @@ impl Oracle {
 /// joint's `[linear (world); angular (body)]` rotated to the world frame (the same map for
 /// forces and motions), restricted to the task rows; planar: the three joints' entries.
 fn object_block(lay: &Layout, xmat: &[f64; 9], v: &[f64]) -> DVector<f64> {
+    let mut out = DVector::zeros(lay.task.dim());
+    object_block_into(lay, xmat, v, out.as_mut_slice());
+    out
+}
+
+/// [`object_block`] into `out` (m entries; no allocation: the control loop's path).
+fn object_block_into(lay: &Layout, xmat: &[f64; 9], v: &[f64], out: &mut [f64]) {
     match &lay.object.joints {
         ObjectJoints::Free { dof_adr, .. } => {
             let rot = bridge::mat3_from_mj(xmat);
-            lay.task.select(&bridge::free_qfrc_to_wrench(&v[*dof_adr..*dof_adr + 6], &rot))
+            let w = bridge::free_qfrc_to_wrench(&v[*dof_adr..*dof_adr + 6], &rot);
+            for (o, &r) in out.iter_mut().zip(lay.task.rows()) {
+                *o = w[r];
+            }
         }
-        ObjectJoints::Planar { dof_adr, .. } => DVector::from_iterator(3, dof_adr.iter().map(|&d| v[d])),
+        ObjectJoints::Planar { dof_adr, .. } => {
+            for (o, &d) in out.iter_mut().zip(dof_adr) {
+                *o = v[d];
+            }
+        }
     }
 }
 
@@ -388,7 +402,10 @@ fn fill_terms<M: ModelType>(lay: &Layout, model: &MjModel, data: &MjData<M>, qfr
             *b = qfrc[d];
         }
     }
-    out.object_wrench = object_block(lay, &data.xmat()[ob], qfrc);
+    if out.object_wrench.len() != m {
+        out.object_wrench = DVector::zeros(m);
+    }
+    object_block_into(lay, &data.xmat()[ob], qfrc, out.object_wrench.as_mut_slice());
 }
 
 /// The task Jacobian `[jacp; jacr]` (rows of `task`, m x cols.len()) of the world point `point`

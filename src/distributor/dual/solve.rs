@@ -27,34 +27,59 @@ where
 /// evaluator `ev` (grown to N arms if needed, then reused: the `Distributor` keeps one across
 /// solves).
 ///
-/// Returns status `optimal` with `f` (N vectors of length m, equivalent Cartesian forces),
+/// Writes status `optimal` with `f` (N vectors of length m, equivalent Cartesian forces),
 /// `cap_multipliers = lambda` (N, dimensionless, 0 for uncapped and slack arms),
 /// `equality_multiplier = -2 z` (m), `iterations` = Newton steps and `cap_scale_needed = s*`;
 /// `infeasible` with `s*` (`None` when no scale suffices) and the balanced distribution as
 /// `f` (the least-overloaded one, computed by the feasibility test; `cap_multipliers` zero)
 /// when the caps cannot be met; `iteration_limit` with the last iterate.
-pub(crate) fn dual_with<D: DimName>(r: &Reduced<D>, settings: &Settings, ev: &mut Phi<D>) -> ReducedSolution<D>
+///
+/// Written into `out` (every field): the fast path (the closed form meets every cap, the
+/// common case of a control loop) reuses `out`'s buffers and allocates nothing once `out` has
+/// held N arms; the capped path builds a new answer.
+pub(crate) fn dual_into<D: DimName>(r: &Reduced<D>, settings: &Settings, ev: &mut Phi<D>, out: &mut ReducedSolution<D>)
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    // Fast path: lambda = 0, the closed form (36), when it already meets every cap.
+    closed_form::unconstrained_into(r, out);
+    if out.status != Status::Optimal {
+        return;
+    }
+    let tol = settings.tolerance;
+    if (0..r.n_arms()).all(|k| r.cap[k].is_none_or(|c| meets(unconstrained_load(r, out, k), c, tol))) {
+        return;
+    }
+    let unconstrained = std::mem::replace(out, ReducedSolution::optimal(Vec::new()));
+    *out = capped(r, settings, ev, unconstrained);
+}
+
+/// Arm k's unconstrained load `L0_k = f_k^T A_k f_k = f_k . z0`, since `A_k f_k = z0 = -nu / 2`
+/// (36), of the closed form `u`.
+fn unconstrained_load<D: DimName>(r: &Reduced<D>, u: &ReducedSolution<D>, k: usize) -> f64
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    match &u.equality_multiplier {
+        Some(nu) => -0.5 * u.f[k].dot(nu),
+        None => r.load(k, &u.f[k]),
+    }
+}
+
+/// Whether the load `l0` meets the effective cap `c` (relative tolerance `tol`; a cap <= 0
+/// admits no load).
+fn meets(l0: f64, c: f64, tol: f64) -> bool {
+    l0 <= if c > 0.0 { c * (1.0 + tol) } else { 0.0 }
+}
+
+/// The capped path of [`dual_into`] (some cap is exceeded by the closed form `unconstrained`).
+fn capped<D: DimName>(r: &Reduced<D>, settings: &Settings, ev: &mut Phi<D>, unconstrained: ReducedSolution<D>) -> ReducedSolution<D>
 where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
     let n = r.n_arms();
     let tol = settings.tolerance;
-    // Fast path: lambda = 0, the closed form (36), when it already meets every cap.
-    let unconstrained = closed_form::unconstrained(r);
-    if unconstrained.status != Status::Optimal {
-        return unconstrained;
-    }
-    // Unconstrained loads L0_k = f_k^T A_k f_k = f_k . z0, since A_k f_k = z0 = -nu / 2 (36).
-    let l0: Vec<f64> = (0..n)
-        .map(|k| match &unconstrained.equality_multiplier {
-            Some(nu) => -0.5 * unconstrained.f[k].dot(nu),
-            None => r.load(k, &unconstrained.f[k]),
-        })
-        .collect();
-    let meets = |k: usize, c: f64| l0[k] <= if c > 0.0 { c * (1.0 + tol) } else { 0.0 };
-    if (0..n).all(|k| r.cap[k].is_none_or(|c| meets(k, c))) {
-        return unconstrained;
-    }
+    let l0: Vec<f64> = (0..n).map(|k| unconstrained_load(r, &unconstrained, k)).collect();
     // Feasibility first: s* and its certificate (THEORY.md "Feasibility"). When the
     // m-dimensional certificate of `cap_scale.rs` proves s* < 1 - 200 tol, the problem is
     // feasible and not degenerate, and the balanced solve (whose distribution only the

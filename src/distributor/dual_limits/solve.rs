@@ -259,9 +259,9 @@ pub(crate) fn dual_limited<D: DimName>(
         return;
     }
     if problem.has_caps() {
-        *base = dual::dual_with(r, settings, ev);
+        dual::dual_into(r, settings, ev, base);
     } else {
-        // What `dual_with` returns without caps, written in place.
+        // What `dual_into` writes without caps, written in place.
         closed_form::unconstrained_into(r, base);
     }
     if base.status != Status::Optimal || base.f.len() != n {

@@ -11,6 +11,7 @@ use nalgebra::{DVector, Vector6};
 use crate::sim::controller::{ControlError, Controller, commanded_qacc};
 use crate::sim::oracle::{Oracle, OracleTerms, weld_wrenches};
 use super::ArmTick;
+use crate::experiment::spec::ModelChoice;
 use crate::sim::run::plan::RunPlan;
 use crate::distributor::Distribution;
 use crate::norms::rel_err;
@@ -21,7 +22,9 @@ use crate::robot::Pose;
 /// The oracle's terms of a recorded tick, between `mj_step1` and `mj_step2`: MuJoCo's
 /// acceleration `qacc_cmd` (nv) commanded by the controller (each arm's `qddot`, the object's
 /// `accel` at `O` in the frame of `pose`), then `Oracle::step_terms` on the simulation's `data`
-/// (kept in the oracle for [`measure`]).
+/// (kept in the oracle for [`measure`]). With `control.model: mujoco` the controller's terms
+/// are already MuJoCo's of this state, to the last bit (`tests/sim/oracle_terms.rs`), so only
+/// `qacc_cmd` is built: a second pass would compare MuJoCo with itself (see [`measure`]).
 pub(crate) fn oracle_terms(
     plan: &RunPlan,
     data: &MjData<Box<MjModel>>,
@@ -32,17 +35,26 @@ pub(crate) fn oracle_terms(
     qacc_cmd: &mut [f64],
 ) -> Result<(), ControlError> {
     commanded_qacc(plan.scene.layout(), &ctl.arms, &pose.rot, accel, qacc_cmd);
-    oracle.step_terms(data, qacc_cmd)?;
+    if compares_models(plan) {
+        oracle.step_terms(data, qacc_cmd)?;
+    }
     Ok(())
 }
 
+/// Whether a tick compares the controller's model with MuJoCo's: with `control.model: native`
+/// only (the summary's `model_agreement`; with `mujoco` it would compare MuJoCo with itself).
+pub(crate) fn compares_models(plan: &RunPlan) -> bool {
+    plan.experiment.spec.control.model == ModelChoice::Native
+}
+
 /// The measurements of a recorded tick after `mj_step2`, against the oracle's terms of
-/// [`oracle_terms`] (`snap`): fills `ticks`, updates `tally`, returns the stacked wrench error
-/// and the object-wrench error.
+/// [`oracle_terms`] (`snap`; `None` with `control.model: mujoco`, whose terms are MuJoCo's: the
+/// model errors are then 0, as the comparison gave, and `tally` gets no model figure): fills
+/// `ticks`, updates `tally`, returns the stacked wrench error and the object-wrench error.
 pub(crate) fn measure(
     plan: &RunPlan,
     data: &MjData<Box<MjModel>>,
-    snap: &OracleTerms,
+    snap: Option<&OracleTerms>,
     ctl: &Controller,
     d: &Distribution,
     ticks: &mut [ArmTick],
@@ -69,13 +81,17 @@ pub(crate) fn measure(
         tick.planned.extend_from_slice(planned.as_slice());
         tick.transmitted.clear();
         tick.transmitted.extend_from_slice(sent.as_slice());
-        tick.bias_rel_error = rel_err(&t.bias, snap.biases[k].as_slice());
-        tick.jacobian_rel_error = rel_err(t.jacobian.as_slice(), snap.jacobians[k].as_slice());
+        (tick.bias_rel_error, tick.jacobian_rel_error) = match snap {
+            Some(snap) => (rel_err(&t.bias, snap.biases[k].as_slice()), rel_err(t.jacobian.as_slice(), snap.jacobians[k].as_slice())),
+            None => (0.0, 0.0),
+        };
         jac_e = worse(jac_e, tick.jacobian_rel_error);
         bias_e = worse(bias_e, tick.bias_rel_error);
     }
-    let obj_e = rel_err(ctl.object_wrench.as_slice(), snap.object_wrench.as_slice());
-    tally.push_model(jac_e, bias_e, obj_e);
+    let obj_e = snap.map_or(0.0, |snap| rel_err(ctl.object_wrench.as_slice(), snap.object_wrench.as_slice()));
+    if snap.is_some() {
+        tally.push_model(jac_e, bias_e, obj_e);
+    }
     let wrench_err = if den > 0.0 { (num / den).sqrt() } else { num.sqrt() };
     tally.wrench.push(wrench_err);
     Ok((wrench_err, obj_e))

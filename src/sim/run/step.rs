@@ -18,7 +18,7 @@ use crate::robot::{Pose, RigidMotion};
 use crate::robot::control::commanded_acceleration;
 use crate::robot::math::pose_error;
 use crate::sim::controller::{Controller, object_state};
-use super::measure::{measure, oracle_terms};
+use super::measure::{compares_models, measure, oracle_terms};
 use super::limits::{ActiveLimit, LimitMonitor};
 use crate::sim::oracle::Oracle;
 use crate::sim::run::plan::RunPlan;
@@ -193,7 +193,7 @@ impl Stepper<'_> {
             }
         }
         if record {
-            let (wrench_err, obj_err) = measure(plan, data, oracle.terms(), ctl, d, ticks, tally)
+            let (wrench_err, obj_err) = measure(plan, data, compares_models(plan).then(|| oracle.terms()), ctl, d, ticks, tally)
                 .map_err(|e| stop_as(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
             if (step as f64) * plan.dt < crate::report::warnings::START_WINDOW_S {
                 tally.push_start_wrench(wrench_err, step);
