@@ -211,13 +211,15 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     data.reset_keyframe(lay.grasp_key).map_err(|e| alloc(e.to_string()))?;
     let oracle = Oracle::new(scene).map_err(|e| alloc(e.to_string()))?;
     let ctl = Controller::new(spec.control.model, plan.native.clone(), lay, spec.control.null_space_damping, spec.control.joint_limit_gain);
-    // Three distributors: at recorded ticks s* and the internal wrenches are reported; between
+    // Three distributors: at recorded ticks s* and (with an observer) the internal wrenches are reported; between
     // ticks s* is only computed when the method needs it (`report_cap_scale: false`) and the
     // internal wrenches are skipped (they are recorded only); the third gives s* where the
     // method did not and a cap was exceeded (`account.rs`).
     let settings = &spec.distributor.settings;
     let between_ticks_settings = crate::distributor::Settings { report_cap_scale: false, report_internal_wrench: false, ..settings.clone() };
     let scale_settings = crate::distributor::Settings { report_cap_scale: true, report_internal_wrench: false, ..settings.clone() };
+    // Without an observer nothing records the internal wrenches, at ticks either.
+    let tick_settings = crate::distributor::Settings { report_internal_wrench: settings.report_internal_wrench && observer.is_some(), ..settings.clone() };
     let new = |s: crate::distributor::Settings| Distributor::new(s).map_err(|e| alloc(e.to_string()));
     let (nq, nv) = (lay.nq, lay.nv);
     let tally = Accumulators {
@@ -236,7 +238,7 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         data,
         oracle,
         ctl,
-        at_tick: new(settings.clone())?,
+        at_tick: new(tick_settings)?,
         between_ticks: new(between_ticks_settings)?,
         cap_scale_solver: new(scale_settings)?,
         tally,

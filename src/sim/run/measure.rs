@@ -50,25 +50,32 @@ pub(crate) fn compares_models(plan: &RunPlan) -> bool {
 /// The measurements of a recorded tick after `mj_step2`, against the oracle's terms of
 /// [`oracle_terms`] (`snap`; `None` with `control.model: mujoco`, whose terms are MuJoCo's: the
 /// model errors are then 0, as the comparison gave, and `tally` gets no model figure): fills
-/// `ticks`, updates `tally`, returns the stacked wrench error and the object-wrench error.
+/// `ticks` (the observer's per-arm records; `None` without an observer, when only `tally`
+/// reads the figures), updates `tally`, returns the stacked wrench error and the object-wrench
+/// error.
 pub(crate) fn measure(
     plan: &RunPlan,
     data: &MjData<Box<MjModel>>,
     snap: Option<&OracleTerms>,
     ctl: &Controller,
     d: &Distribution,
-    ticks: &mut [ArmTick],
+    mut ticks: Option<&mut [ArmTick]>,
     tally: &mut Accumulators,
 ) -> Result<(f64, f64), ControlError> {
     let welds = weld_wrenches(&plan.scene, data)?;
     let (mut num, mut den) = (0.0, 0.0);
     let (mut jac_e, mut bias_e) = (0.0f64, 0.0f64);
-    for (k, tick) in ticks.iter_mut().enumerate() {
-        let t = &ctl.arms[k];
+    for (k, (t, sent)) in ctl.arms.iter().zip(&welds).enumerate() {
         let planned = d.wrench(k);
-        let sent: &DVector<f64> = &welds[k];
         num += (sent - &planned).norm_squared();
         den += planned.norm_squared();
+        let (bias_rel_error, jacobian_rel_error) = match snap {
+            Some(snap) => (rel_err(&t.bias, snap.biases[k].as_slice()), rel_err(t.jacobian.as_slice(), snap.jacobians[k].as_slice())),
+            None => (0.0, 0.0),
+        };
+        jac_e = worse(jac_e, jacobian_rel_error);
+        bias_e = worse(bias_e, bias_rel_error);
+        let Some(tick) = ticks.as_deref_mut().and_then(|ticks| ticks.get_mut(k)) else { continue };
         tick.q.clone_from(&t.q);
         tick.qd.clone_from(&t.qd);
         tick.qdd.clone_from(&t.qdd);
@@ -81,12 +88,7 @@ pub(crate) fn measure(
         tick.planned.extend_from_slice(planned.as_slice());
         tick.transmitted.clear();
         tick.transmitted.extend_from_slice(sent.as_slice());
-        (tick.bias_rel_error, tick.jacobian_rel_error) = match snap {
-            Some(snap) => (rel_err(&t.bias, snap.biases[k].as_slice()), rel_err(t.jacobian.as_slice(), snap.jacobians[k].as_slice())),
-            None => (0.0, 0.0),
-        };
-        jac_e = worse(jac_e, tick.jacobian_rel_error);
-        bias_e = worse(bias_e, tick.bias_rel_error);
+        (tick.bias_rel_error, tick.jacobian_rel_error) = (bias_rel_error, jacobian_rel_error);
     }
     let obj_e = snap.map_or(0.0, |snap| rel_err(ctl.object_wrench.as_slice(), snap.object_wrench.as_slice()));
     if snap.is_some() {

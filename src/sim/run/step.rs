@@ -38,7 +38,8 @@ pub(super) struct Stepper<'p> {
     pub data: MjData<Box<MjModel>>,
     pub oracle: Oracle,
     pub ctl: Controller,
-    /// The distributor at recorded ticks (s* and internal wrenches reported).
+    /// The distributor at recorded ticks (s* reported, and the internal wrenches when an
+    /// observer records them).
     pub at_tick: Distributor,
     /// The distributor between ticks (neither reported unless the method needs them).
     pub between_ticks: Distributor,
@@ -122,7 +123,8 @@ impl Stepper<'_> {
             let h = hint();
             if h.is_empty() { stop_as(RunStatus::Failed, what) } else { stop_as(RunStatus::Diverged, format!("{what}{h}")) }
         };
-        if record {
+        // The state before the step, for the observer's tick only.
+        if record && observer.is_some() {
             qpos0.copy_from_slice(data.qpos());
             qvel0.copy_from_slice(data.qvel());
             warm0.copy_from_slice(data.qacc_warmstart());
@@ -193,7 +195,7 @@ impl Stepper<'_> {
             }
         }
         if record {
-            let (wrench_err, obj_err) = measure(plan, data, compares_models(plan).then(|| oracle.terms()), ctl, d, ticks, tally)
+            let (wrench_err, obj_err) = measure(plan, data, compares_models(plan).then(|| oracle.terms()), ctl, d, observer.is_some().then_some(&mut ticks[..]), tally)
                 .map_err(|e| stop_as(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
             if (step as f64) * plan.dt < crate::report::warnings::START_WINDOW_S {
                 tally.push_start_wrench(wrench_err, step);
