@@ -6,7 +6,7 @@
 //! against the wrench each weld transmitted in the step (`weld_wrenches`).
 
 use mujoco_rs::prelude::*;
-use nalgebra::{DVector, Vector6};
+use nalgebra::Vector6;
 
 use crate::sim::controller::{ControlError, Controller, commanded_qacc};
 use crate::sim::oracle::{Oracle, OracleTerms, weld_wrenches};
