@@ -17,7 +17,7 @@
 //!   object body after the arms (`scene_gen::with_object_last`), the order of the generator
 //!   before 2026-12-17.
 //!
-//! It prints the median over rounds of the wall time per step (us), the real-time factor
+//! It prints, per `control.model` and ring, the median over rounds of the wall time per step (us), the real-time factor
 //! (simulated over wall time), the harness over the bare loop (replayed controls: the ratio of
 //! the medians, and the median of each round's own ratio, which a shared machine's drift between
 //! rounds disturbs less; and over the held-controls loop), and the per-step cost of the
@@ -30,7 +30,8 @@
 //!
 //! Environment: `COLOAD_BENCH_ARMS` (default `3,16,64`), `COLOAD_BENCH_SECONDS` (simulated
 //! seconds per run, default 2), `COLOAD_BENCH_ROUNDS` (default 5), `COLOAD_BENCH_MODEL` (the
-//! controller's `control.model`: `native`, the default, or `mujoco`), `COLOAD_BENCH_RATE_HZ` (the
+//! controllers' `control.model`s, a comma-separated list: default `native,mujoco`, both models
+//! in the same rounds, each against the bare replay of its own controls), `COLOAD_BENCH_RATE_HZ` (the
 //! measurement ticks' `record.rate_hz`, default 100, the experiments' default), `COLOAD_BENCH_CLOCK`
 //! (`wall`, the default, or `thread`: this thread's CPU time, Linux `CLOCK_THREAD_CPUTIME_ID`;
 //! on a shared machine with more runnable threads than cores the wall clock also counts the
@@ -101,12 +102,11 @@ fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
 }
 
 /// The experiment of the harness entry on `scene` (a file name in `dir`).
-fn ring_plan(dir: &Path, scene: &str, seconds: f64, rate_hz: f64) -> RunPlan {
+fn ring_plan(dir: &Path, scene: &str, seconds: f64, rate_hz: f64, model: &str) -> RunPlan {
     let text = format!(
         "name: bench_ring\nscene: {scene}\nduration: {seconds}\nseed: 1\nrecord:\n  rate_hz: {rate_hz}\narms:\n  all:\n    power_cap: 3000.0\n\
          trajectory:\n  type: lissajous\n  amplitude: [0.04, 0.04, 0.05]\n  frequency_hz: [0.25, 0.5, 0.25]\n  phase_deg: [0, 0, 90]\n  ramp: 2.0\n  \
-         orientation: {{axis: [1, 0, 0], amplitude_deg: 4.0, period: 4.0}}\ndistributor:\n  method: dual\ncontrol:\n  model: {model}\n",
-        model = std::env::var("COLOAD_BENCH_MODEL").unwrap_or_else(|_| "native".into())
+         orientation: {{axis: [1, 0, 0], amplitude_deg: 4.0, period: 4.0}}\ndistributor:\n  method: dual\ncontrol:\n  model: {model}\n"
     );
     let exp = Experiment::parse(&dir.join("bench_ring.yaml"), text).expect("experiment");
     plan(exp, Some(&dir.join("out"))).expect("plan")
@@ -169,6 +169,8 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 struct Entry {
+    /// The controller's `control.model`.
+    model_name: String,
     arms: usize,
     nv: usize,
     steps: usize,
@@ -192,16 +194,19 @@ fn main() {
     let rounds: usize = env_or("COLOAD_BENCH_ROUNDS", 5);
     let object_last = std::env::var("COLOAD_BENCH_OBJECT_LAST").is_ok_and(|v| v == "1");
     let rate_hz: f64 = env_or("COLOAD_BENCH_RATE_HZ", 100.0);
+    let models: Vec<String> = std::env::var("COLOAD_BENCH_MODEL").unwrap_or_else(|_| "native,mujoco".into()).split(',').map(|s| s.trim().to_owned()).collect();
+    assert!(models.iter().all(|m| m == "native" || m == "mujoco"), "COLOAD_BENCH_MODEL: a comma-separated list of `native` and `mujoco`");
     let clock = Clock::from_env();
     let dir: PathBuf = std::env::temp_dir().join(format!("coload_bench_ring_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut entries: Vec<Entry> = arms
+    let mut entries: Vec<Entry> = models
         .iter()
-        .map(|&n| {
+        .flat_map(|m| arms.iter().map(move |&n| (m.clone(), n)))
+        .map(|(model_name, n)| {
             let xml = ring_scene(n).expect("ring");
             let file = format!("ring_{n}.xml");
             std::fs::write(dir.join(&file), &xml).unwrap();
-            let plan = ring_plan(&dir, &file, seconds, rate_hz);
+            let plan = ring_plan(&dir, &file, seconds, rate_hz, &model_name);
             let settle = (plan.experiment.spec.control.settle / plan.dt).round() as usize;
             let model = MjModel::from_xml_string(&xml).unwrap();
             let last = object_last.then(|| MjModel::from_xml_string(&with_object_last(&xml).expect("generated text")).unwrap());
@@ -209,15 +214,15 @@ fn main() {
             let nu = model.nu() as usize;
             assert_eq!(ctrl.len(), (plan.steps + settle) * nu, "one control vector a step");
             let hold = ctrl[..nu].to_vec();
-            Entry { arms: n, nv: model.nv() as usize, steps: plan.steps + settle, dt: plan.dt, key: plan.scene.layout().grasp_key, plan, model, last, ctrl, final_qpos, hold, times: Default::default() }
+            Entry { model_name, arms: n, nv: model.nv() as usize, steps: plan.steps + settle, dt: plan.dt, key: plan.scene.layout().grasp_key, plan, model, last, ctrl, final_qpos, hold, times: Default::default() }
         })
         .collect();
-    eprintln!("ring bench: arms {arms:?}, {seconds} s simulated per run, {rounds} rounds, {clock:?} clock");
+    eprintln!("ring bench: arms {arms:?}, control.model {models:?}, {seconds} s simulated per run, {rounds} rounds, {clock:?} clock");
     for r in 0..rounds {
         for e in &mut entries {
             let (t, q) = bare(clock, &e.model, e.key, &e.ctrl);
             e.times[0].push(t);
-            assert!(q == e.final_qpos, "{} arms: the bare replay did not end in the harness's final state", e.arms);
+            assert!(q == e.final_qpos, "{} arms, {}: the bare replay did not end in the harness's final state", e.arms, e.model_name);
             let t0 = clock.now();
             let s = run(&e.plan, None, RunOptions::default()).expect("run");
             e.times[1].push(clock.now() - t0);
@@ -230,10 +235,10 @@ fn main() {
         eprintln!("round {} of {rounds} done", r + 1);
     }
     println!(
-        "| arms | nv | bare us/step | harness us/step | harness real-time factor | harness / bare | harness / bare, median of the rounds' ratios | bare, held controls, us/step | harness / bare held |{}",
+        "| model | arms | nv | bare us/step | harness us/step | harness real-time factor | harness / bare | harness / bare, median of the rounds' ratios | bare, held controls, us/step | harness / bare held |{}",
         if object_last { " bare held, object last, us/step |" } else { "" }
     );
-    println!("|---|---|---|---|---|---|---|---|---|{}", if object_last { "---|" } else { "" });
+    println!("|---|---|---|---|---|---|---|---|---|---|{}", if object_last { "---|" } else { "" });
     let mut per_step = Vec::new();
     for e in &mut entries {
         let n = e.steps as f64;
@@ -244,13 +249,17 @@ fn main() {
         let h = median(&mut e.times[1]) / n * 1e6;
         let held = median(&mut e.times[2]) / n * 1e6;
         let last = if object_last { format!(" {:.1} |", median(&mut e.times[3]) / n * 1e6) } else { String::new() };
-        println!("| {} | {} | {b:.1} | {h:.1} | {:.2} | {:.2} | {paired:.2} | {held:.1} | {:.2} |{last}", e.arms, e.nv, e.dt * 1e6 / h, h / b, h / held);
-        per_step.push((e.arms, b, h));
+        println!("| {} | {} | {} | {b:.1} | {h:.1} | {:.2} | {:.2} | {paired:.2} | {held:.1} | {:.2} |{last}", e.model_name, e.arms, e.nv, e.dt * 1e6 / h, h / b, h / held);
+        per_step.push((e.model_name.clone(), e.arms, b, h));
     }
-    if let (Some(&(n0, b0, h0)), Some(&(n1, b1, h1))) = (per_step.first(), per_step.last())
-        && n1 != n0
-    {
-        println!("per-step ratio {n1}/{n0} arms: harness {:.1}, bare {:.1}", h1 / h0, b1 / b0);
+    // Per model: the largest ring over the smallest.
+    for m in &models {
+        let of_m: Vec<_> = per_step.iter().filter(|p| &p.0 == m).collect();
+        if let (Some(&&(_, n0, b0, h0)), Some(&&(_, n1, b1, h1))) = (of_m.first(), of_m.last())
+            && n1 != n0
+        {
+            println!("per-step ratio {n1}/{n0} arms, {m}: harness {:.1}, bare {:.1}", h1 / h0, b1 / b0);
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
