@@ -129,6 +129,31 @@ fn missing_file_and_unknown_method_exit_2() {
 }
 
 #[test]
+fn a_full_standard_output_exits_2_and_a_closed_pipe_exits_0() {
+    use std::process::Stdio;
+    // A full disk (Linux's /dev/full refuses every write with ENOSPC): the output never
+    // arrived, so the exit says so (it used to be 0, with a line on stderr only).
+    match std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        Ok(full) => {
+            let out = Command::new(env!("CARGO_BIN_EXE_coload")).args(["distribute", &data("planar.json")]).stdout(full).output().expect("run coload");
+            assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+            assert!(stderr(&out).contains("cannot write to standard output"), "{}", stderr(&out));
+        }
+        Err(e) => eprintln!("SKIP the full-disk half: /dev/full cannot be opened here ({e})"),
+    }
+    // A reader that stops early (`coload .. | head`) is not an error.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_coload"))
+        .args(["distribute", &data("planar.json")])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run coload");
+    drop(child.stdout.take()); // the read end closed before coload writes
+    let out = child.wait_with_output().expect("wait");
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+}
+
+#[test]
 fn ellipsoid_json_and_table() {
     let out = coload(&["ellipsoid", &data("planar.json")]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));

@@ -85,39 +85,50 @@ pub const MAX_IMPRATIO: f64 = 1e6;
 #[serde(deny_unknown_fields)]
 pub struct MujocoSpec {
     /// Constraint solver: `pgs`, `cg` or `newton`.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub solver: Option<Solver>,
     /// Most iterations of the constraint solver, 1 to [`MAX_ITERATIONS`].
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub iterations: Option<u32>,
     /// Relative improvement of the solver's cost below which it stops, in [0, 1) (0: always
     /// run `iterations`).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub tolerance: Option<f64>,
     /// Most line-search iterations of `cg` and `newton`, 1 to [`MAX_ITERATIONS`].
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub ls_iterations: Option<u32>,
     /// Line-search tolerance of `cg` and `newton`, in (0, 1).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub ls_tolerance: Option<f64>,
     /// Iterations of the no-slip solver after the main one, 0 (off) to [`MAX_ITERATIONS`].
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub noslip_iterations: Option<u32>,
     /// Tolerance of the no-slip solver, in [0, 1).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub noslip_tolerance: Option<f64>,
     /// Constraint Jacobians: `dense`, `sparse` or `auto`.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub jacobian: Option<Jacobian>,
     /// Integrator: `euler`, `implicit` or `implicitfast` (`rk4` is refused, [`RK4_REFUSED`]).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub integrator: Option<Integrator>,
     /// Friction cone: `pyramidal` or `elliptic`.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub cone: Option<Cone>,
     /// Ratio of frictional to normal constraint impedance (elliptic cones), in (0, 1e6].
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub impratio: Option<f64>,
+}
+
+/// A key that is written must hold a value: `solver:` with nothing after it (or
+/// `--set mujoco.solver=`, an empty shell variable) is refused as "nothing (an empty value)",
+/// as everywhere else in the experiment, rather than read as absent (the scene's value).
+fn present<'de, D, T>(d: D) -> Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    T::deserialize(d).map(Some)
 }
 
 /// The options a run used: the scene's, with the experiment's `mujoco:` applied, as read back

@@ -270,6 +270,12 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         if early_stop.is_some() {
             break;
         }
+        // A signal stops the settle too (a long `control.settle` is many steps).
+        let sig = opts.interrupt.as_ref().map_or(0, |f| f.load(Ordering::Relaxed));
+        if sig != 0 {
+            early_stop = Some(EarlyStop { status: RunStatus::Interrupted, reason: format!("interrupted by {} while settling", signal_name(sig)), step: 0, settling: true, recording: false });
+            break;
+        }
         if let Err(why) = s.step(Phase::Settle, None) {
             early_stop = Some(why);
         } else if let Some(f) = opts.on_step.as_mut() {
@@ -307,9 +313,21 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
     }
     let wall_s = wall.elapsed().as_secs_f64();
     let recording_failed = early_stop.as_ref().is_some_and(|e| e.recording);
+    // A run that stopped before its first step (in the settle, say) has recorded no message:
+    // one visual frame at t = 0, the scene and every body where the stop left them, so that
+    // the recording shows where it stopped (and holds no chunk without messages).
+    let mut first_frame = Ok(());
+    if s.steps_done == 0
+        && !recording_failed
+        && let Some(obs) = observer.as_deref_mut()
+    {
+        first_frame = obs.visual(0.0, &s.data, schedule::Due { record: false, visual: true, viz: false, scene: true });
+    }
     let mut summary = finish::summarise(&s, early_stop, (setup_s, wall_s), weld_tc);
     if let Some(obs) = observer {
-        match obs.finish(&summary) {
+        // Finished even when the first frame failed (its error is then the one reported).
+        let finished = obs.finish(&summary);
+        match first_frame.and(finished) {
             Ok(files) => summary.files.extend(files),
             // The reason already says where the recording stopped; closing it cannot do more.
             Err(_) if recording_failed => {}

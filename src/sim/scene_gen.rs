@@ -383,7 +383,7 @@ pub fn scene_by_name(name: &str, n_arms: Option<usize>, payload: &Payload, kinds
             Err(SceneError::BadRequest { reason: format!("scene `{name}` has its arm types already; use `tri --arm ...` for others") })
         }
     };
-    match name {
+    let generated = match name {
         "planar" | "planar_3arm" if !kinds.is_empty() => {
             Err(SceneError::BadRequest { reason: format!("--arm: scene `{name}` has planar 3R arms only; arm types ({}) are for the spatial scenes tri, quad and ring", ArmKind::known()) })
         }
@@ -393,6 +393,18 @@ pub fn scene_by_name(name: &str, n_arms: Option<usize>, payload: &Payload, kinds
         "mixed_ur5e_panda" => fixed(3, &tri, &preset(&[ArmKind::Ur5e, ArmKind::Ur5e, ArmKind::Panda])?),
         "quad" | "quad_arm" => fixed(4, &quad, kinds),
         "ring" => ring(n_arms.ok_or_else(|| SceneError::BadRequest { reason: "scene `ring` needs an arm count (--arms N)".into() })?, payload, kinds),
-        _ => Err(SceneError::BadRequest { reason: format!("unknown scene `{name}`: use planar, tri, quad or ring") }),
+        _ => Err(SceneError::BadRequest { reason: format!("unknown scene `{name}`: use planar, tri, tri_panda, mixed_ur5e_panda, quad or ring") }),
+    };
+    // An arm that cannot reach its grasp on a box of the requested size: name the flag.
+    match (generated, payload.size) {
+        (Err(SceneError::IkFailed { arm, pos_err, .. }), Some(size)) => Err(SceneError::BadRequest {
+            reason: format!(
+                "--payload-size {}: arm `{arm}` cannot reach its grasp point on a box of this size (inverse kinematics: \
+                 position error {pos_err:.3e} m); use a size nearer the scene's default (`coload scene {name}` without \
+                 --payload-size writes it)",
+                fmt_v(&size).replace(' ', ",")
+            ),
+        }),
+        (generated, _) => generated,
     }
 }

@@ -94,6 +94,23 @@ fn wrong_types_say_what_the_key_wants() {
 }
 
 #[test]
+fn a_key_written_without_a_value_is_refused_not_read_as_absent() {
+    // Absent keeps the scene's value; written but empty (`iterations:`, `~`, an empty shell
+    // variable in `--set`) used to do the same, silently.
+    for key in ["solver", "iterations", "tolerance", "ls_iterations", "ls_tolerance", "noslip_iterations", "noslip_tolerance", "jacobian", "integrator", "cone", "impratio"] {
+        for empty in ["", " ~", " null"] {
+            let (line, _, field, msg) = invalid(&format!("mujoco:\n  {key}:{empty}\n"));
+            assert_eq!(field, format!("mujoco.{key}"), "{key}:{empty}: {msg}");
+            // The key's line, or the next one (where the YAML parser notices the missing value).
+            assert!(line == 5 || line == 6, "{key}:{empty}: line {line}: {msg}");
+            assert!(msg.contains("nothing (an empty value)") || msg.contains("unknown value `"), "{key}:{empty}: {msg}");
+        }
+    }
+    let e = parse("mujoco:\n  iterations: 7\n").unwrap();
+    assert_eq!(e.spec.mujoco, MujocoSpec { iterations: Some(7), ..MujocoSpec::default() });
+}
+
+#[test]
 fn out_of_range_values_give_the_range_and_the_fix() {
     let cases: &[(&str, &str, &[&str])] = &[
         ("iterations: 0", "mujoco.iterations", &["is 0", "from 1 to 100000", "leave it out for the scene's value"]),

@@ -37,6 +37,30 @@ fn sighup_finishes_the_run_like_ctrl_c() {
 }
 
 #[test]
+fn a_signal_during_a_long_settle_stops_it_there() {
+    // 1000 s of settle (10^6 steps, tens of seconds of wall time): the signal lands in the
+    // settle, which used to run to its end before the run loop looked at the signal.
+    let dir = out_dir("sigsettle");
+    let mut child = coload()
+        .args(["run", experiment("tri_arm_capped").to_str().unwrap(), "--quiet", "--out", dir.to_str().unwrap(), "--duration", "0.1", "--set", "control.settle=1000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "the run ended before the signal");
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(143), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted");
+    assert_eq!(summary["stopped_while_settling"], true, "{summary}");
+    assert!(summary["reason"].as_str().unwrap().contains("SIGTERM while settling"), "{}", summary["reason"]);
+    let py = python_check(&dir.join("run.mcap"));
+    assert_eq!(py["has_summary"], true, "the recording is finished");
+}
+
+#[test]
 fn a_second_run_into_a_folder_in_use_is_refused() {
     let dir = out_dir("busy");
     let file = dir.join("run.mcap");

@@ -83,6 +83,24 @@ fn bad_payloads_are_refused_naming_the_flag() {
 }
 
 #[test]
+fn payloads_outside_what_the_distributor_and_mujoco_take_are_refused_naming_the_flag() {
+    // Weight past the distributor's 1e15 N per wrench entry (the run would stop at its first
+    // step, naming `object_wrench[2]`, not the flag).
+    let msg = refused("tri", None, Payload { mass: Some(1e300), size: None });
+    assert!(msg.contains("--payload-mass 1e300 kg") && msg.contains("at most 1.019e14 kg"), "{msg}");
+    // The largest mass allowed is generated.
+    assert!(scene_by_name("tri", None, &Payload { mass: Some(1e14), size: None }, &[]).is_ok());
+    // Mass or inertia under MuJoCo's floor (MuJoCo's own error named neither flag).
+    let msg = refused("tri", None, Payload { mass: Some(1e-300), size: None });
+    assert!(msg.contains("--payload-mass / --payload-size") && msg.contains("1e-300 kg") && msg.contains("mjMINVAL"), "{msg}");
+    let msg = refused("ring", Some(4), Payload { mass: None, size: Some([1e-300; 3]) });
+    assert!(msg.contains("--payload-mass / --payload-size") && msg.contains("heavier or larger"), "{msg}");
+    // A box the arms cannot reach: the flag, the arm and the way out, not a bare IK failure.
+    let msg = refused("planar", None, Payload { mass: None, size: Some([1.0, 1.0, 1.0]) });
+    assert!(msg.contains("--payload-size 1,1,1") && msg.contains("cannot reach") && msg.contains("coload scene planar"), "{msg}");
+}
+
+#[test]
 fn coload_scene_writes_the_payload_and_refuses_bad_flags() {
     let dir = out_dir("scene_payload_cli");
     let file = dir.join("ring4.xml");

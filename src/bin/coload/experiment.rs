@@ -41,12 +41,12 @@ pub(crate) fn run_experiment(
     // The figures are printed whatever happened to the summary file.
     let summary = &done.summary;
     match format {
-        Format::Json => emit(&(serde_json::to_string_pretty(summary)? + "\n")),
+        Format::Json => emit(&(serde_json::to_string_pretty(summary)? + "\n"))?,
         Format::Table => {
-            emit(&render_table(summary));
+            emit(&render_table(summary))?;
             let dir = done.dir.display();
             if !summary.files.is_empty() {
-                emit(&format!("wrote {}\n", summary.files.iter().map(|f| format!("{dir}/{f}")).collect::<Vec<_>>().join(", ")));
+                emit(&format!("wrote {}\n", summary.files.iter().map(|f| format!("{dir}/{f}")).collect::<Vec<_>>().join(", ")))?;
             }
         }
     }

@@ -12,14 +12,15 @@ pub(crate) enum Format {
     Table,
 }
 
-/// Write to standard output; a closed pipe (`coload run .. | head`) is not an error.
-pub(crate) fn emit(text: &str) {
+/// Write to standard output; a closed pipe (`coload run .. | head`) is not an error, any other
+/// failure is (a full disk, a closed descriptor: exit 2, so that a script does not take a
+/// missing output for success).
+pub(crate) fn emit(text: &str) -> anyhow::Result<()> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush())
-        && e.kind() != std::io::ErrorKind::BrokenPipe
-    {
-        eprintln!("coload: cannot write to standard output: {e}");
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
+        _ => Ok(()),
     }
 }
 

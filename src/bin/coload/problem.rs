@@ -17,8 +17,8 @@ pub(crate) fn distribute(file: &Path, method: Method, format: Format) -> anyhow:
     // Every result on a capped problem reports s*, whatever the method (the library).
     let d = distributor::distribute(&problem, method, &settings).with_context(|| format!("{}", file.display()))?;
     match format {
-        Format::Json => emit(&(serde_json::to_string_pretty(&d)? + "\n")),
-        Format::Table => emit(&coload::report::distribution_table(&d)),
+        Format::Json => emit(&(serde_json::to_string_pretty(&d)? + "\n"))?,
+        Format::Table => emit(&coload::report::distribution_table(&d))?,
     }
     Ok(ExitCode::from(match d.status {
         Status::Optimal => 0,
@@ -41,8 +41,8 @@ pub(crate) fn ellipsoids(file: &Path, format: Format) -> anyhow::Result<ExitCode
         Err(e) => return Err(anyhow::anyhow!("{}: {e}", file.display())),
     };
     match format {
-        Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
-        Format::Table => emit(&ellipsoid::render_table(&report)),
+        Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n"))?,
+        Format::Table => emit(&ellipsoid::render_table(&report))?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -13,8 +13,8 @@ pub(crate) fn inspect(file: &Path, format: Format, verify: bool) -> anyhow::Resu
         report.verification = Some(coload::record::verify(file)?);
     }
     match format {
-        Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
-        Format::Table => emit(&report.to_string()),
+        Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n"))?,
+        Format::Table => emit(&report.to_string())?,
     }
     Ok(if report.verification.as_ref().is_some_and(|v| !v.ok()) { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
@@ -24,8 +24,8 @@ pub(crate) fn inspect(file: &Path, format: Format, verify: bool) -> anyhow::Resu
 pub(crate) fn recover(input: &Path, output: &Path, format: Format) -> anyhow::Result<ExitCode> {
     let report = coload::record::recover(input, output)?;
     match format {
-        Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
-        Format::Table => emit(&report.to_string()),
+        Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n"))?,
+        Format::Table => emit(&report.to_string())?,
     }
     Ok(if report.dropped.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }

@@ -23,7 +23,7 @@ pub(crate) fn scaling(args: &ScalingArgs) -> anyhow::Result<ExitCode> {
     let rows = scaling::measure(&opts, |done, _| bar.set_position(done as u64)).map_err(scaling::ScalingError::from)?;
     bar.finish_and_clear();
     let w = scaling::write(&args.out, &rows, &opts)?;
-    emit(&scaling::to_markdown(&rows, &opts.methods, &opts.arms));
-    emit(&format!("wrote {}, {}, {}, {}\n", w.csv.display(), w.markdown.display(), w.png.display(), w.svg.display()));
+    emit(&scaling::to_markdown(&rows, &opts.methods, &opts.arms))?;
+    emit(&format!("wrote {}, {}, {}, {}\n", w.csv.display(), w.markdown.display(), w.png.display(), w.svg.display()))?;
     Ok(ExitCode::SUCCESS)
 }

@@ -22,7 +22,7 @@ pub(crate) fn scene(kind: &str, arms: Option<usize>, arm: Option<&str>, mass: Op
     let xml = scene_by_name(kind, arms, &Payload { mass, size }, &kinds)?;
     match out {
         Some(path) => std::fs::write(path, xml).with_context(|| format!("{}: cannot write the scene", path.display()))?,
-        None => emit(&xml),
+        None => emit(&xml)?,
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -33,8 +33,8 @@ pub(crate) fn validate(model: &Path, samples: usize, seed: u64, format: Format) 
     use coload::sim::validate::{self, ValidateOptions};
     let report = validate::validate(model, &ValidateOptions { samples, seed })?;
     match format {
-        Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n")),
-        Format::Table => emit(&validate::render_table(&report)),
+        Format::Json => emit(&(serde_json::to_string_pretty(&report)? + "\n"))?,
+        Format::Table => emit(&validate::render_table(&report))?,
     }
     for w in &report.warnings {
         eprintln!("coload: warning: {w}");

@@ -41,12 +41,12 @@ pub(crate) fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     for e in &outcome.errors {
         eprintln!("coload: point {} ({}): {}", e.index, e.id, e.message);
     }
-    emit(&format!("{}\n", outcome.line()));
+    emit(&format!("{}\n", outcome.line()))?;
     let mut code = outcome.exit_code();
     if !*no_report && outcome.signal == 0 {
         use coload::report::study::{ReportOptions, StudyError, report};
         match report(&[out.to_owned()], &ReportOptions { out: None, partial: false }) {
-            Ok(done) => emit(&format!("reported {} runs ({} pairs): {}/report.html\n", done.runs, done.pairs, done.out.display())),
+            Ok(done) => emit(&format!("reported {} runs ({} pairs): {}/report.html\n", done.runs, done.pairs, done.out.display()))?,
             // Other shards' points are still to come: their last shard, or `coload report`,
             // writes the report.
             Err(StudyError::Incomplete(_)) if outcome.shard.count > 1 => {
@@ -71,6 +71,6 @@ pub(crate) fn report(dirs: &[PathBuf], out: Option<PathBuf>, partial: bool) -> a
     if !done.problems.is_empty() {
         eprintln!("coload: warning: partial report: {}", done.problems);
     }
-    emit(&format!("reported {} runs ({} pairs) in {}: {} files\n", done.runs, done.pairs, done.out.display(), done.files.len()));
+    emit(&format!("reported {} runs ({} pairs) in {}: {} files\n", done.runs, done.pairs, done.out.display(), done.files.len()))?;
     Ok(ExitCode::SUCCESS)
 }

@@ -104,9 +104,47 @@ fn check_margin(model: &MjModel, key: &[f64], file: &str) -> Result<(), SceneErr
 
 /// Build `spec`: compile without a keyframe, solve each arm's IK from its guess, write the
 /// keyframe, and check the result loads as a [`Scene`] with every weld residual below 1e-10.
+/// Smallest principal inertia (kg m^2) and mass (kg) of a generated object: MuJoCo refuses
+/// a moving body below its `mjMINVAL` (1e-15), and the generator writes numbers below 1e-15
+/// as 0; a hundred times that leaves the written value room.
+const MIN_OBJECT_INERTIA: f64 = 1e-13;
+
+/// Refuse an object whose weight the distributor could not take, or whose mass or inertia
+/// MuJoCo would refuse, naming the flags (`Payload`'s mass and size; the scenes' own objects
+/// pass).
+fn check_object(spec: &SceneSpec) -> Result<(), SceneError> {
+    // As typed for everyday values, in exponent form for the extremes.
+    let human = |x: f64| if (1e-4..1e7).contains(&x.abs()) { format!("{x}") } else { format!("{x:e}") };
+    let bad = |reason: String| Err(SceneError::BadRequest { reason });
+    let m = spec.mass;
+    // The generated scenes' gravity (`mjcf.rs`): 9.81 m/s^2.
+    let max_mass = crate::distributor::MAX_MAGNITUDE / 9.81;
+    if m > max_mass {
+        return bad(format!(
+            "--payload-mass {} kg: its weight ({:.3e} N) is past the {:e} N the distributor accepts in a wrench entry; at most {max_mass:.3e} kg",
+            human(m),
+            m * 9.81,
+            crate::distributor::MAX_MAGNITUDE
+        ));
+    }
+    let inertia = spec.shape.inertia(m);
+    let smallest = inertia.iter().copied().fold(m, f64::min);
+    if smallest.is_nan() || smallest < MIN_OBJECT_INERTIA {
+        return bad(format!(
+            "--payload-mass / --payload-size: the payload's mass {} kg and principal inertia [{}] kg m^2 go below \
+             {MIN_OBJECT_INERTIA:e}, under MuJoCo's floor for a moving body (mjMINVAL, 1e-15) once written; use a \
+             heavier or larger payload",
+            human(m),
+            inertia.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    Ok(())
+}
+
 pub(super) fn build(spec: &SceneSpec) -> Result<String, SceneError> {
     let file = format!("generated scene `{}`", spec.name);
     let gen_err = |reason: String| SceneError::Generated { file: file.clone(), reason };
+    check_object(spec)?;
     let model = MjModel::from_xml_string(&write_mjcf(spec, None, &[])).map_err(|e| gen_err(format!("MuJoCo rejected it: {e}")))?;
     let task = if spec.planar { TaskSpace::Planar } else { TaskSpace::Spatial };
     let mut data = model.try_make_data().map_err(|e| gen_err(e.to_string()))?;
