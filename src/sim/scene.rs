@@ -220,7 +220,10 @@ impl Scene {
             Some(_) => {}
         }
         size::check(&path)?;
-        let model = MjModel::from_xml(&path).map_err(|e| SceneError::Parse { file: file.clone(), message: e.to_string() })?;
+        let model = MjModel::from_xml(&path).map_err(|e| SceneError::Parse {
+            file: file.clone(),
+            message: path.to_str().and_then(full_load_error).map_or_else(|| e.to_string(), |full| format!("model load failed: {full}")),
+        })?;
         Self::from_model(model, file, max_condition)
     }
 
@@ -510,4 +513,28 @@ fn resolve_arm(model: &MjModel, k: usize, obj: usize, task_dim: usize, file: &st
         return Err(invalid("equality", &wname, format!("must be a weld with body1 = `{ee_name}` and body2 = `object`")));
     }
     Ok(ArmLayout { name: arm, base_body: base, links, joints, joint_names, qpos_adr, dof_adr, ee_body, ee_site, actuators, weld, ranges })
+}
+
+/// MuJoCo's whole load error for the MJCF file `path`: mujoco-rs reads it into a 100-byte
+/// buffer, which cuts tinyxml2's messages before the element and attribute they name
+/// (`... Line number=4: XMLElement nam`); a second load with a 4 KB buffer gets all of it.
+/// `None` when that load succeeds or says nothing.
+fn full_load_error(path: &str) -> Option<String> {
+    use mujoco_rs::mujoco_c::{mj_deleteModel, mj_loadXML};
+    use std::ffi::{CStr, CString, c_char, c_int};
+    let c_path = CString::new(path).ok()?;
+    let mut buf = vec![0 as c_char; 4096];
+    // SAFETY: `c_path` is NUL-terminated; `buf` is writable for the length MuJoCo is given and
+    // zeroed, so it holds a NUL-terminated string afterwards; no VFS; a returned model is
+    // deleted at once and not used.
+    let model = unsafe { mj_loadXML(c_path.as_ptr(), std::ptr::null(), buf.as_mut_ptr(), buf.len() as c_int) };
+    if !model.is_null() {
+        unsafe { mj_deleteModel(model) };
+        return None;
+    }
+    let last = buf.len() - 1;
+    buf[last] = 0;
+    // SAFETY: `buf` ends with a NUL (set above).
+    let text = unsafe { CStr::from_ptr(buf.as_ptr()) }.to_string_lossy().trim().to_owned();
+    (!text.is_empty()).then_some(text)
 }

@@ -98,6 +98,27 @@ fn missing_scene_file_is_named() {
 }
 
 #[test]
+fn a_scene_that_is_a_folder_says_so() {
+    // `scene:` is line 3, column 1.
+    let msg = rejected("scene_folder", "scene_is_a_folder.yaml", 3, 1);
+    assert_has(&msg, &["`scene`", "models is a folder, not an MJCF file", "name the scene's .xml file"]);
+}
+
+#[test]
+fn an_output_path_that_is_a_file_says_so() {
+    let tmp = crate::common::TempDir::new("out_is_a_file");
+    let file = tmp.0.join("taken");
+    std::fs::write(&file, "not a folder").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coload"))
+        .args(["run", fixture("minimal.yaml").to_str().unwrap(), "-q", "--duration", "0.01", "--out", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert_has(&stderr(&out), &["taken: is a file, not a folder", "--out"]);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a folder", "the file is left alone");
+}
+
+#[test]
 fn invalid_method_lists_the_methods() {
     // `method: minimum_power`: the value is at line 6, column 11.
     let msg = rejected("method", "invalid_method.yaml", 6, 11);

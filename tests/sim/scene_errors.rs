@@ -55,6 +55,17 @@ fn malformed_mjcf_is_a_parse_error_with_the_file_name() {
 }
 
 #[test]
+fn an_xml_syntax_error_names_the_element_and_line_in_full() {
+    // tinyxml2's messages run past the 100 bytes mujoco-rs reads (they ended in
+    // `XMLElement nam`); the scene loader asks MuJoCo again with room for all of it.
+    let (file, e) = load_text("cut.xml", "<mujoco>\n  <worldbody>\n    <body name=\"a\">\n      <geom type=\"sphere\" size=\"0.1\" nam");
+    assert!(matches!(e, SceneError::Parse { .. }));
+    assert_mentions(&e, &[&file, "XML_ERROR_PARSING_ATTRIBUTE", "Line number=4", "XMLElement name=geom"]);
+    let (_, e) = load_text("mismatch.xml", "<mujoco>\n<worldbody>\n<body name=\"a\"><geom type=\"sphere\" size=\"0.1\"/></bod>\n</worldbody>\n</mujoco>\n");
+    assert_mentions(&e, &["XML_ERROR_MISMATCHED_ELEMENT", "Line number=3", "XMLElement name=body"]);
+}
+
+#[test]
 fn a_scene_without_the_naming_convention_lists_its_bodies() {
     let xml = "<mujoco><worldbody><body name='box' pos='0 0 1'><freejoint/><geom type='box' size='.1 .1 .1'/></body></worldbody></mujoco>";
     let (file, e) = load_text("plain.xml", xml);

@@ -19,6 +19,9 @@ pub enum OutputError {
     /// The folder (or its lock file) could not be created.
     #[error("{}: cannot create the output folder: {source}", dir.display())]
     Create { dir: PathBuf, source: std::io::Error },
+    /// The path names a file, not a folder.
+    #[error("{}: is a file, not a folder; give the run a folder with --out (it writes summary.json and run.mcap into it)", dir.display())]
+    NotAFolder { dir: PathBuf },
     /// Another run holds the folder.
     #[error(
         "{}: another coload run is writing into this folder{holder}; wait for it, or give this run its own folder with --out",
@@ -35,7 +38,7 @@ impl OutputError {
     pub fn is_disk_full(&self) -> bool {
         match self {
             OutputError::Create { source, .. } | OutputError::Summary { source, .. } => super::is_disk_full(source),
-            OutputError::Busy { .. } => false,
+            OutputError::Busy { .. } | OutputError::NotAFolder { .. } => false,
         }
     }
 }
@@ -51,10 +54,13 @@ impl OutputDir {
     /// Create `dir` if needed and lock it for this process.
     ///
     /// # Errors
-    /// [`OutputError::Busy`] when another run holds it (naming its process id), `Create` when
-    /// it cannot be made.
+    /// [`OutputError::Busy`] when another run holds it (naming its process id), `NotAFolder`
+    /// when `dir` is a file, `Create` when it cannot be made.
     pub fn lock(dir: &Path) -> Result<OutputDir, OutputError> {
         let create = |source| OutputError::Create { dir: dir.to_owned(), source };
+        if dir.exists() && !dir.is_dir() {
+            return Err(OutputError::NotAFolder { dir: dir.to_owned() });
+        }
         std::fs::create_dir_all(dir).map_err(create)?;
         let path = dir.join(LOCK_FILE);
         let mut file = OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).map_err(create)?;

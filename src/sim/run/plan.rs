@@ -157,6 +157,9 @@ pub fn plan(exp: Experiment, out: Option<&Path>) -> Result<RunPlan, SetupError> 
 pub fn plan_cached(exp: Experiment, out: Option<&Path>, cache: Option<&SetupCache>) -> Result<RunPlan, SetupError> {
     let spec = &exp.spec;
     let scene_path = exp.scene_path();
+    if scene_path.is_dir() {
+        return Err(exp.invalid("scene", format!("{} is a folder, not an MJCF file; name the scene's .xml file in it", scene_path.display())).into());
+    }
     if !scene_path.is_file() {
         return Err(exp
             .invalid("scene", format!("no scene file at {} (paths are relative to the experiment's folder)", scene_path.display()))
