@@ -159,10 +159,10 @@ pub(crate) fn message(path: &[String], kind: &DeErrorKind) -> (Vec<String>, Stri
             } else {
                 ""
             };
-            (path.to_vec(), format!("unknown field `{field}`, {}{hint}", one_of(expected)))
+            (path.to_vec(), format!("unknown field `{field}`, {}{hint}{}", one_of(expected), did_you_mean(field, expected)))
         }
         DeErrorKind::UnknownVariant { variant, expected } => {
-            (path.to_vec(), format!("unknown value `{variant}`, {}", one_of(expected)))
+            (path.to_vec(), format!("unknown value `{variant}`, {}{}", one_of(expected), did_you_mean(variant, expected)))
         }
         DeErrorKind::MissingField { field } => {
             let mut full = path.to_vec();
@@ -179,12 +179,40 @@ fn one_of(names: &[&str]) -> String {
     format!("expected one of {}", list.join(", "))
 }
 
+/// `; did you mean `name`?` for the valid name nearest `word` (Levenshtein distance, case
+/// ignored) when it is close: at most a third of the word's letters (at least one) differ, or
+/// only the case does (`Euler`, MJCF's spelling, for `euler`). Empty otherwise.
+fn did_you_mean(word: &str, names: &[&str]) -> String {
+    let lower = word.to_lowercase();
+    let best = names.iter().map(|n| (strsim::levenshtein(&lower, &n.to_lowercase()), *n)).min_by_key(|(d, _)| *d);
+    match best {
+        Some((d, name)) if !word.is_empty() && d <= (word.chars().count() / 3).max(1) => format!("; did you mean `{name}`?"),
+        _ => String::new(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn p(s: &str) -> Vec<String> {
         s.split('.').map(str::to_owned).collect()
+    }
+
+    #[test]
+    fn a_close_misspelling_gets_a_suggestion_and_a_distant_one_none() {
+        let names = ["pgs", "cg", "newton"];
+        assert_eq!(did_you_mean("newtn", &names), "; did you mean `newton`?");
+        assert_eq!(did_you_mean("Newton", &names), "; did you mean `newton`?");
+        assert_eq!(did_you_mean("fast", &names), "");
+        assert_eq!(did_you_mean("", &names), "");
+        let ints = ["euler", "rk4", "implicit", "implicitfast"];
+        assert_eq!(did_you_mean("implicitfst", &ints), "; did you mean `implicitfast`?");
+        assert_eq!(did_you_mean("RK4", &ints), "; did you mean `rk4`?");
+        let keys = ["solver", "iterations", "tolerance", "ls_iterations"];
+        assert_eq!(did_you_mean("iteration", &keys), "; did you mean `iterations`?");
+        let msg = message(&p("mujoco"), &DeErrorKind::UnknownVariant { variant: "sprase".into(), expected: &["dense", "sparse", "auto"] }).1;
+        assert_eq!(msg, "unknown value `sprase`, expected one of `dense`, `sparse`, `auto`; did you mean `sparse`?");
     }
 
     #[test]
