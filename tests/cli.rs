@@ -180,6 +180,18 @@ fn ellipsoid_of_a_singular_arm_exits_3_naming_it() {
 
 #[cfg(feature = "sim")]
 #[test]
+fn a_negative_count_or_seed_is_named_not_taken_for_a_flag() {
+    // clap's default read `-3` as an unknown flag and suggested `-- -3`, which does not work.
+    let out = coload(&["scene", "ring", "--arms", "-3"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("`-3` is not a count: give a whole number"), "{}", stderr(&out));
+    let out = coload(&["validate", "models/tri_arm.xml", "--seed", "-1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("`-1` is not a seed"), "{}", stderr(&out));
+}
+
+#[cfg(feature = "sim")]
+#[test]
 fn scene_ring_writes_a_loadable_scene() {
     let out_path = std::env::temp_dir().join(format!("coload_ring5_{}.xml", std::process::id()));
     let out = coload(&["scene", "ring", "--arms", "5", "--out", out_path.to_str().unwrap()]);

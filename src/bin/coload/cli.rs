@@ -46,7 +46,7 @@ pub(crate) enum Command {
         /// mixed_ur5e_panda (the shipped teams).
         kind: String,
         /// Number of arms (ring: 3..=64).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true, value_parser = parse_count)]
         arms: Option<usize>,
         /// Arm type of the spatial scenes: one for every arm (`panda`) or a comma list, one per
         /// arm in order (`ur5e,ur5e,panda`). Types: ur5e (6 joints, the default), panda (7).
@@ -69,10 +69,10 @@ pub(crate) enum Command {
         /// Scene file (MJCF following models/README.md).
         model: PathBuf,
         /// Number of random states.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 20, allow_negative_numbers = true, value_parser = parse_count)]
         samples: usize,
         /// Seed of the random states.
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = parse_seed)]
         seed: u64,
         /// Output format.
         #[arg(long, short, value_enum, default_value = "json")]
@@ -88,7 +88,7 @@ pub(crate) enum Command {
         #[arg(long, short)]
         out: Option<PathBuf>,
         /// Override the experiment's duration (s), e.g. for a quick check.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Override the experiment's distributor method.
         #[arg(long, short, value_parser = parse_method)]
@@ -218,4 +218,14 @@ pub(crate) struct SweepArgs {
     /// writes it once every shard has finished).
     #[arg(long)]
     pub(crate) no_report: bool,
+}
+
+/// A count (`--arms`, `--samples`): a whole number 0 or more, said so for `-3` or `2.5`.
+fn parse_count(s: &str) -> Result<usize, String> {
+    s.trim().parse().map_err(|_| format!("`{s}` is not a count: give a whole number, 0 or more"))
+}
+
+/// A seed: a whole number from 0 to 2^64 - 1.
+fn parse_seed(s: &str) -> Result<u64, String> {
+    s.trim().parse().map_err(|_| format!("`{s}` is not a seed: give a whole number from 0 to 18446744073709551615"))
 }
