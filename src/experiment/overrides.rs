@@ -35,6 +35,12 @@ pub struct Overrides {
 }
 
 /// `x` as YAML (non-finite values as `.nan`, `.inf`, `-.inf`, which the checks then refuse).
+/// `x` as a user would have typed it: plain for everyday magnitudes, in exponent form for the
+/// extremes (`1e300`, not its 301 digits).
+pub(crate) fn as_typed(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e7).contains(&x.abs()) || !x.is_finite() { format!("{x}") } else { format!("{x:e}") }
+}
+
 fn yaml_number(x: f64) -> String {
     if x.is_nan() {
         ".nan".to_owned()
@@ -50,7 +56,7 @@ impl Overrides {
     pub fn list(&self) -> Vec<Override> {
         let mut out = Vec::new();
         if let Some(d) = self.duration {
-            out.push(Override { key: "duration".into(), value: yaml_number(d), origin: format!("--duration {d}") });
+            out.push(Override { key: "duration".into(), value: yaml_number(d), origin: format!("--duration {}", as_typed(d)) });
         }
         if let Some(m) = self.method {
             let m = m.as_str();

@@ -321,15 +321,20 @@ pub fn realtime(r: f64) -> String {
     format!("x{}", significant(r, 2, 1))
 }
 
+/// A tolerance in exponent form (`1e-8`), and 0 as `0` (not `0e0`, nor `-0e0` for a negative zero).
+fn sci(x: f64) -> String {
+    if x == 0.0 { "0".to_owned() } else { format!("{x:e}") }
+}
+
 /// The table's line of MuJoCo's options.
 fn mujoco_line(m: &crate::experiment::mujoco::MujocoOptions) -> String {
     format!(
-        "mujoco        {} {} iterations tol {:e}  ls {} tol {:e}  noslip {}  jacobian {}  {}  cone {}  impratio {}  dt {} s",
+        "mujoco        {} {} iterations tol {}  ls {} tol {}  noslip {}  jacobian {}  {}  cone {}  impratio {}  dt {} s",
         name(&m.solver),
         m.iterations,
-        m.tolerance,
+        sci(m.tolerance),
         m.ls_iterations,
-        m.ls_tolerance,
+        sci(m.ls_tolerance),
         m.noslip_iterations,
         name(&m.jacobian),
         name(&m.integrator),
@@ -503,5 +508,10 @@ mod tests {
             mujoco_line(&m),
             "mujoco        pgs 100 iterations tol 1e-8  ls 50 tol 1e-2  noslip 0  jacobian auto  implicitfast  cone pyramidal  impratio 1  dt 0.001 s"
         );
+        // A zero tolerance (always run every iteration) reads 0, either sign, not `0e0`.
+        for zero in [0.0, -0.0] {
+            let line = mujoco_line(&MujocoOptions { tolerance: zero, ..m });
+            assert!(line.contains("iterations tol 0  ls"), "{line}");
+        }
     }
 }

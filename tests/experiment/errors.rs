@@ -119,6 +119,18 @@ fn an_output_path_that_is_a_file_says_so() {
 }
 
 #[test]
+fn extreme_numbers_are_echoed_as_typed_not_in_all_their_digits() {
+    // `{}` of 1e-320 is a 320-character decimal; of 1e300, 301 digits.
+    for (arg, words) in [("1e-320", vec!["--duration 1e-320", "1e-320 s is shorter than one step of 0.001 s"]), ("1e300", vec!["--duration 1e300", "1.000e300 s"])] {
+        let (out, _, _tmp) = run("extreme_numbers", "minimal.yaml", &["--duration", arg]);
+        assert_eq!(out.status.code(), Some(2), "{arg}");
+        let err = stderr(&out);
+        assert_has(&err, &words);
+        assert!(err.len() < 400, "{arg}: {} characters: {err}", err.len());
+    }
+}
+
+#[test]
 fn invalid_method_lists_the_methods() {
     // `method: minimum_power`: the value is at line 6, column 11.
     let msg = rejected("method", "invalid_method.yaml", 6, 11);

@@ -185,7 +185,7 @@ pub fn plan_cached(exp: Experiment, out: Option<&Path>, cache: Option<&SetupCach
     }
     let steps = steps_f as usize;
     if steps == 0 {
-        return Err(exp.invalid("duration", format!("{} s is shorter than one step of {dt} s", spec.duration)).into());
+        return Err(exp.invalid("duration", format!("{} s is shorter than one step of {dt} s", crate::experiment::overrides::as_typed(spec.duration))).into());
     }
     let settle_steps = (spec.control.settle / dt).round();
     if settle_steps.is_nan() || settle_steps > MAX_SETTLE_STEPS as f64 {
