@@ -146,7 +146,7 @@ pub(crate) fn message(path: &[String], kind: &DeErrorKind) -> (Vec<String>, Stri
     let wanted = |expected: &str| want(path).map_or_else(|| plain_words(expected), Want::describe);
     match kind {
         DeErrorKind::InvalidType { found, expected } | DeErrorKind::InvalidValue { found, expected } => {
-            (path.to_vec(), format!("is {found}; expected {}", wanted(expected)))
+            (path.to_vec(), format!("is {found}; expected {}{}", wanted(expected), decimal_for_whole(found, expected)))
         }
         DeErrorKind::InvalidLength { len, expected } => {
             let entries = if *len == 1 { "entry" } else { "entries" };
@@ -174,6 +174,21 @@ pub(crate) fn message(path: &[String], kind: &DeErrorKind) -> (Vec<String>, Stri
     }
 }
 
+/// The hint for a whole number written as a decimal (`1e3`, `1000.0`): YAML reads those as
+/// decimals, which an integer key refuses although the value is whole. Empty otherwise.
+fn decimal_for_whole(found: &str, expected: &str) -> String {
+    let integer = matches!(expected, "u64" | "u32" | "u16" | "u8" | "usize" | "i64" | "i32" | "i16" | "i8" | "isize");
+    // A decimal prints with its point or exponent (`the number 1000.0`, `yaml_guard`), an
+    // integer without (an integer out of range is refused for its range, not this).
+    let text = found.strip_prefix("the number ").unwrap_or("");
+    match text.parse::<f64>() {
+        Ok(x) if integer && text.contains(['.', 'e']) && x.is_finite() && x.fract() == 0.0 && x.abs() < 1e16 => {
+            format!(" (YAML reads `1e3` and `1000.0` as decimals: write the digits, `{}`)", x as i64)
+        }
+        _ => String::new(),
+    }
+}
+
 fn one_of(names: &[&str]) -> String {
     let list: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
     format!("expected one of {}", list.join(", "))
@@ -197,6 +212,16 @@ mod tests {
 
     fn p(s: &str) -> Vec<String> {
         s.split('.').map(str::to_owned).collect()
+    }
+
+    #[test]
+    fn a_whole_decimal_for_an_integer_key_says_how_to_write_it() {
+        let k = |found: &str, expected: &str| message(&p("seed"), &DeErrorKind::InvalidType { found: found.into(), expected: expected.into() }).1;
+        assert!(k("the number 1000.0", "u32").ends_with("(YAML reads `1e3` and `1000.0` as decimals: write the digits, `1000`)"));
+        assert!(!k("the number 1e20", "u64").contains("write the digits"), "beyond 1e16 no hint: {}", k("the number 1e20", "u64"));
+        for (found, expected) in [("the number 2.5", "u32"), ("the number 4294967297", "u32"), ("the number 1000.0", "f64"), ("the string \"x\"", "u32")] {
+            assert!(!k(found, expected).contains("write the digits"), "{found} for {expected}: {}", k(found, expected));
+        }
     }
 
     #[test]

@@ -111,7 +111,8 @@ impl std::error::Error for DeError {}
 fn unexpected(u: &de::Unexpected<'_>) -> String {
     match u {
         de::Unexpected::Str(s) => format!("the string \"{s}\""),
-        de::Unexpected::Float(x) => format!("the number {x}"),
+        // Debug form: a whole decimal keeps its point (`1000.0`, what YAML read for `1e3`).
+        de::Unexpected::Float(x) => format!("the number {x:?}"),
         de::Unexpected::Unsigned(x) => format!("the number {x}"),
         de::Unexpected::Signed(x) => format!("the number {x}"),
         de::Unexpected::Bool(b) => format!("`{b}`"),
