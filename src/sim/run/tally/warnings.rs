@@ -105,11 +105,16 @@ impl Accumulators {
             });
         }
         let mut short = Vec::new();
+        // The settle runs whole steps (`run.rs`: settle / dt, rounded): what it ran is checked,
+        // and said when the rounding changed it (0.004 s of 0.01 s steps is no settle at all).
+        let settle_steps = (settle / dt).round() as usize;
+        let settled = steps_to_time(settle_steps, dt);
+        let as_run = if settled == settle { String::new() } else { format!(" ({settle_steps} steps of {dt} s: {settled} s)") };
         if let Some(tc) = weld_time_constant
-            && settle < short_settle_limit(tc)
+            && settled < short_settle_limit(tc)
         {
             short.push(format!(
-                "control.settle = {settle} s is shorter than 10 weld time constants ({} s): expect a transient in the transmitted wrenches at the start",
+                "control.settle = {settle} s{as_run} is shorter than 10 weld time constants ({} s): expect a transient in the transmitted wrenches at the start",
                 short_settle_limit(tc)
             ));
         }
@@ -222,5 +227,9 @@ mod tests {
         // A clamped actuator explains the error instead (its own warning), so no settle advice.
         tally.clamped_steps = 1;
         assert!(tally.warnings(0.001, 0.05, Some(0.002)).iter().all(|w| w.kind != WarningKind::ShortSettle));
+        // A settle that rounds to no step at all says so.
+        let w = tally.warnings(0.01, 0.004, Some(0.002));
+        let short = w.iter().find(|w| w.kind == WarningKind::ShortSettle).expect("warned");
+        assert!(short.message.contains("control.settle = 0.004 s (0 steps of 0.01 s: 0 s)"), "{}", short.message);
     }
 }
