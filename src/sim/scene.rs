@@ -67,8 +67,9 @@ pub enum SceneError {
     Invalid { file: String, element: &'static str, name: String, reason: String },
     #[error("{file}: arm `{arm}` has {joints} joints, fewer than the task dimension {task_dim}")]
     Underactuated { file: String, arm: String, joints: usize, task_dim: usize },
-    #[error("{file}: arm `{arm}` is singular at keyframe `grasp`: Jacobian condition number {condition:.3e} exceeds {limit:.6e} (the limit is `distributor.settings.max_condition`, default 1e6)")]
-    SingularKeyframe { file: String, arm: String, condition: f64, limit: f64 },
+    /// `hint`: empty, or what else is wrong with the keyframe (a broken weld: often the cause).
+    #[error("{file}: arm `{arm}` is singular at keyframe `grasp`: Jacobian condition number {condition:.3e} exceeds {limit:.6e} (the limit is `distributor.settings.max_condition`, default 1e6){hint}")]
+    SingularKeyframe { file: String, arm: String, condition: f64, limit: f64, hint: String },
     #[error("scene generation: {reason}")]
     BadRequest { reason: String },
     #[error("{file}: inverse kinematics for arm `{arm}` did not converge (position error {pos_err:.3e} m, orientation error {rot_err:.3e} rad)")]

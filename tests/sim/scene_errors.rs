@@ -134,12 +134,15 @@ fn a_singular_keyframe_names_the_arm() {
     let (file, e) = load_text("singular.xml", &stretched);
     assert!(matches!(e, SceneError::SingularKeyframe { .. }), "{e}");
     assert_mentions(&e, &[&file, "`a0`", "grasp"]);
+    // Editing the keyframe also broke a0's weld, the likelier cause in a hand-edited scene.
+    assert_mentions(&e, &["also breaks the weld of arm `a0`", "order of the joints"]);
     // A looser limit does not rescue an exactly singular arm, and a tight one refuses the
     // regular shipped scene.
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/tri_arm.xml");
     let e = Scene::load_with(&path, 2.0).unwrap_err();
     assert!(matches!(e, SceneError::SingularKeyframe { .. }));
     assert_mentions(&e, &["tri_arm.xml", "a0"]);
+    assert!(!e.to_string().contains("also breaks"), "the shipped keyframe holds every weld: {e}");
 }
 
 #[test]

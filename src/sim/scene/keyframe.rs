@@ -36,17 +36,28 @@ pub fn condition_number(j: &DMatrix<f64>) -> f64 {
 /// naming the arm whose weld is off and by how much.
 pub(super) fn check(scene: &Scene, max_condition: f64) -> Result<(), SceneError> {
     let data = scene.grasp_data()?;
+    let residuals = scene.weld_residuals(&data);
+    let off = |(pos, rot): &(f64, f64)| pos.is_nan() || rot.is_nan() || *pos > WELD_TOLERANCE_M || *rot > WELD_TOLERANCE_ROT;
     for (k, c) in scene.conditions_at(&data).into_iter().enumerate() {
         if c.is_nan() || c > max_condition {
             let arm = scene.layout.arms[k].name.clone();
-            return Err(SceneError::SingularKeyframe { file: scene.file.clone(), arm, condition: c, limit: max_condition });
+            // A keyframe that also breaks a weld is usually the cause (a hand-edited scene whose
+            // `qpos` no longer follows its body order, say): say so.
+            let hint = match residuals.iter().position(off) {
+                Some(j) => format!(
+                    "; the keyframe also breaks the weld of arm `{}` (off by {:.3e} m): is its qpos in the order of the joints in the file (the object's first when its body comes first)?",
+                    scene.layout.arms[j].name, residuals[j].0
+                ),
+                None => String::new(),
+            };
+            return Err(SceneError::SingularKeyframe { file: scene.file.clone(), arm, condition: c, limit: max_condition, hint });
         }
     }
     // Every weld must hold at the keyframe: the run starts there, and a weld that is off
     // snaps shut in the first steps (a transient the measurements would blame on the
     // distributor).
-    for (arm, (pos, rot)) in scene.layout.arms.iter().zip(scene.weld_residuals(&data)) {
-        if pos.is_nan() || rot.is_nan() || pos > WELD_TOLERANCE_M || rot > WELD_TOLERANCE_ROT {
+    for (arm, &(pos, rot)) in scene.layout.arms.iter().zip(&residuals) {
+        if off(&(pos, rot)) {
             return Err(SceneError::Invalid {
                 file: scene.file.clone(),
                 element: "keyframe",
