@@ -113,6 +113,26 @@ fn run_solver(dir: &Path, solver: &str) -> RunSummary {
 }
 
 #[test]
+fn a_divergence_under_a_starved_solver_names_the_options_the_experiment_set() {
+    let dir = out_dir("starved_solver");
+    let starved = |body: &str| {
+        let exp = experiment(&dir, &root().join("models/tri_arm.xml"), body);
+        let p = plan(exp, Some(&dir.join("out"))).unwrap_or_else(|e| panic!("{e}"));
+        run(&p, None, RunOptions::default()).unwrap()
+    };
+    // One iteration of cg with one line-search step: the welds stay soft and the arms fall.
+    let s = starved("mujoco: {solver: cg, iterations: 1, ls_iterations: 1}\n");
+    assert_eq!(s.status, RunStatus::Diverged, "{:?}", s.reason);
+    let reason = s.reason.unwrap();
+    assert!(reason.contains("the experiment sets MuJoCo's solver (solver cg, iterations 1, ls_iterations 1)"), "{reason}");
+    assert!(reason.contains("try the scene's values"), "{reason}");
+    // The same scene with an option outside the solver's budget runs to the end.
+    let s = starved("mujoco: {cone: elliptic}\n");
+    assert_eq!(s.status, RunStatus::Completed, "{:?}", s.reason);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn pgs_and_newton_both_complete_and_differ_and_the_options_are_in_the_mcap_metadata() {
     let dir = out_dir("mjopt_solvers");
     let newton = run_solver(&dir, "newton");

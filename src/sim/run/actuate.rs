@@ -79,6 +79,36 @@ pub(super) fn weld_time_constant(scene: &Scene) -> Option<f64> {
 /// Why the feedback is likely unstable at step `dt`, for a divergence message (empty when
 /// it is not): a PD loop sampled at `dt` is stable only while `kp dt^2` and `kd dt` are well
 /// below 1.
+/// The hint of a divergence when the experiment sets MuJoCo's constraint-solver budget
+/// (`mujoco:` `solver`, `iterations`, `tolerance`, `ls_iterations`, `ls_tolerance`): a solver
+/// stopped short leaves the welds soft, and the arms then drift from the object. Empty when
+/// none is set (the scene's values).
+pub(super) fn solver_hint(m: &crate::experiment::mujoco::MujocoSpec) -> String {
+    let mut set = Vec::new();
+    if let Some(s) = m.solver {
+        set.push(format!("solver {}", serde_json::to_value(s).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()));
+    }
+    if let Some(i) = m.iterations {
+        set.push(format!("iterations {i}"));
+    }
+    if let Some(t) = m.tolerance {
+        set.push(format!("tolerance {t:e}"));
+    }
+    if let Some(i) = m.ls_iterations {
+        set.push(format!("ls_iterations {i}"));
+    }
+    if let Some(t) = m.ls_tolerance {
+        set.push(format!("ls_tolerance {t:e}"));
+    }
+    if set.is_empty() {
+        return String::new();
+    }
+    format!(
+        "; the experiment sets MuJoCo's solver ({}): a solver stopped short leaves the welds soft and the arms drift from the object; try the scene's values (remove them from `mujoco:`)",
+        set.join(", ")
+    )
+}
+
 pub(super) fn gains_hint(feedback: &Feedback, dt: f64) -> String {
     let Feedback::Pd { position, orientation } = feedback else { return String::new() };
     let kp = position.kp.max(orientation.kp);

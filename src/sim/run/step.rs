@@ -7,7 +7,7 @@
 use mujoco_rs::prelude::*;
 
 use super::account::cap_feasibility;
-use super::actuate::{gains_hint, mujoco_divergence, write_ctrl};
+use super::actuate::{gains_hint, mujoco_divergence, solver_hint, write_ctrl};
 use super::schedule::StreamClock;
 use super::{ArmTick, Due, EarlyStop, Observer, Tick};
 use crate::distributor::{Distributor, Status};
@@ -104,7 +104,8 @@ impl Stepper<'_> {
             tally.orientation.push(rot_err);
         }
         let div = spec.control.divergence;
-        let hint = || gains_hint(&spec.control.feedback, plan.dt);
+        let hint = || gains_hint(&spec.control.feedback, plan.dt) + &solver_hint(&spec.mujoco);
+        let gains_unstable = || !gains_hint(&spec.control.feedback, plan.dt).is_empty();
         if !(pos_err <= div.position_error_m && rot_err <= div.orientation_error_rad) {
             return Err(stop_as(
                 RunStatus::Diverged,
@@ -120,8 +121,8 @@ impl Stepper<'_> {
         // A failure of the controller or a singular distribution after an unstable feedback
         // has thrown the arms about is a divergence, with its cause.
         let unstable = |what: String| {
-            let h = hint();
-            if h.is_empty() { stop_as(RunStatus::Failed, what) } else { stop_as(RunStatus::Diverged, format!("{what}{h}")) }
+            let status = if gains_unstable() { RunStatus::Diverged } else { RunStatus::Failed };
+            stop_as(status, format!("{what}{}", hint()))
         };
         // The state before the step, for the observer's tick only.
         if record && observer.is_some() {
