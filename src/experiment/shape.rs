@@ -194,12 +194,13 @@ fn one_of(names: &[&str]) -> String {
     format!("expected one of {}", list.join(", "))
 }
 
-/// `; did you mean `name`?` for the valid name nearest `word` (Levenshtein distance, case
-/// ignored) when it is close: at most a third of the word's letters (at least one) differ, or
-/// only the case does (`Euler`, MJCF's spelling, for `euler`). Empty otherwise.
-fn did_you_mean(word: &str, names: &[&str]) -> String {
+/// `; did you mean `name`?` for the valid name nearest `word` (edit distance counting a swap of
+/// two neighbouring letters as one edit, `gird` for `grid`; case ignored) when it is close: at
+/// most a third of the word's letters (at least one) differ, or only the case does (`Euler`,
+/// MJCF's spelling, for `euler`). Empty otherwise.
+pub(crate) fn did_you_mean(word: &str, names: &[&str]) -> String {
     let lower = word.to_lowercase();
-    let best = names.iter().map(|n| (strsim::levenshtein(&lower, &n.to_lowercase()), *n)).min_by_key(|(d, _)| *d);
+    let best = names.iter().map(|n| (strsim::osa_distance(&lower, &n.to_lowercase()), *n)).min_by_key(|(d, _)| *d);
     match best {
         Some((d, name)) if !word.is_empty() && d <= (word.chars().count() / 3).max(1) => format!("; did you mean `{name}`?"),
         _ => String::new(),
@@ -228,6 +229,7 @@ mod tests {
     fn a_close_misspelling_gets_a_suggestion_and_a_distant_one_none() {
         let names = ["pgs", "cg", "newton"];
         assert_eq!(did_you_mean("newtn", &names), "; did you mean `newton`?");
+        assert_eq!(did_you_mean("gird", &["grid", "zip"]), "; did you mean `grid`?");
         assert_eq!(did_you_mean("Newton", &names), "; did you mean `newton`?");
         assert_eq!(did_you_mean("fast", &names), "");
         assert_eq!(did_you_mean("", &names), "");

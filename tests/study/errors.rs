@@ -21,8 +21,9 @@ fn an_unknown_key_is_refused_with_its_place_and_the_valid_keys() {
     let e = error("unknown", "base: BASE\ngird:\n  arms.a1.power_cap: [300]\n", None);
     assert!(e.contains(":2:1: `gird`: unknown key `gird`, expected one of `description`, `base`"), "{e}");
     assert!(e.contains("`grid`") && e.contains("`zip`") && e.contains("`max_points`"), "{e}");
+    assert!(e.contains("; did you mean `grid`?"), "{e}");
     let e = error("unknown_seed", "base: BASE\nseed: {from: 1, cuont: 3}\n", None);
-    assert!(e.contains(":2:17: `seed`: unknown key `cuont`, expected one of `from`, `count`"), "{e}");
+    assert!(e.contains(":2:17: `seed`: unknown key `cuont`, expected one of `from`, `count`; did you mean `count`?"), "{e}");
 }
 
 #[test]
