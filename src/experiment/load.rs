@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use super::overrides::Override;
+use super::overrides::{Override, as_typed};
 use super::spec::{ArmSettings, ExperimentSpec, Feedback, Gains};
 use super::trajectory::TrajectorySpec;
 use crate::distributor::Distributor;
@@ -237,14 +237,14 @@ impl Experiment {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(self.invalid(field, format!("is {} {unit}; it must be a finite number greater than zero", super::overrides::as_typed(v))))
+                Err(self.invalid(field, format!("is {} {unit}; it must be a finite number greater than zero", as_typed(v))))
             }
         };
         let non_negative = |field: &str, v: f64, unit: &str| -> Result<(), ExperimentError> {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(self.invalid(field, format!("is {} {unit}; it must be a finite number, zero or more", super::overrides::as_typed(v))))
+                Err(self.invalid(field, format!("is {} {unit}; it must be a finite number, zero or more", as_typed(v))))
             }
         };
         if let Err(why) = check_name(&s.name) {
@@ -256,9 +256,9 @@ impl Experiment {
             if dt > s.duration {
                 // Blame the value given last: an override of the duration, else the timestep.
                 return Err(if self.overridden("duration") && !self.overridden("timestep") {
-                    self.invalid("duration", format!("{} s is shorter than the timestep {} s", super::overrides::as_typed(s.duration), super::overrides::as_typed(dt)))
+                    self.invalid("duration", format!("{} s is shorter than the timestep {} s", as_typed(s.duration), as_typed(dt)))
                 } else {
-                    self.invalid("timestep", format!("{} s is longer than the duration {} s", super::overrides::as_typed(dt), super::overrides::as_typed(s.duration)))
+                    self.invalid("timestep", format!("{} s is longer than the duration {} s", as_typed(dt), as_typed(s.duration)))
                 });
             }
         }

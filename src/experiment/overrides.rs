@@ -34,13 +34,13 @@ pub struct Overrides {
     pub set: Vec<Override>,
 }
 
-/// `x` as YAML (non-finite values as `.nan`, `.inf`, `-.inf`, which the checks then refuse).
 /// `x` as a user would have typed it: plain for everyday magnitudes, in exponent form for the
 /// extremes (`1e300`, not its 301 digits).
 pub(crate) fn as_typed(x: f64) -> String {
     if x == 0.0 || (1e-4..1e7).contains(&x.abs()) || !x.is_finite() { format!("{x}") } else { format!("{x:e}") }
 }
 
+/// `x` as YAML (non-finite values as `.nan`, `.inf`, `-.inf`, which the checks then refuse).
 fn yaml_number(x: f64) -> String {
     if x.is_nan() {
         ".nan".to_owned()

@@ -345,7 +345,7 @@ fn mujoco_line(m: &crate::experiment::mujoco::MujocoOptions) -> String {
 }
 
 /// The snake-case name a value has in the file and the JSON (`implicitfast`).
-fn name<T: Serialize>(v: &T) -> String {
+pub(crate) fn name<T: Serialize>(v: &T) -> String {
     serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
 }
 

@@ -170,6 +170,14 @@ pub struct RunOptions {
     pub on_step: Option<StepHook>,
 }
 
+/// The stop for a signal that `opts.interrupt` holds (none when it holds 0), at `step` of the
+/// run or in the settle.
+fn interrupted(opts: &RunOptions, step: usize, settling: bool) -> Option<EarlyStop> {
+    let sig = opts.interrupt.as_ref().map_or(0, |f| f.load(Ordering::Relaxed));
+    let when = if settling { " while settling" } else { "" };
+    (sig != 0).then(|| EarlyStop { status: RunStatus::Interrupted, reason: format!("interrupted by {}{when}", signal_name(sig)), step, settling, recording: false })
+}
+
 /// The name of signal `sig` for a message.
 pub fn signal_name(sig: usize) -> String {
     match sig {
@@ -271,9 +279,8 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
             break;
         }
         // A signal stops the settle too (a long `control.settle` is many steps).
-        let sig = opts.interrupt.as_ref().map_or(0, |f| f.load(Ordering::Relaxed));
-        if sig != 0 {
-            early_stop = Some(EarlyStop { status: RunStatus::Interrupted, reason: format!("interrupted by {} while settling", signal_name(sig)), step: 0, settling: true, recording: false });
+        if let Some(stop) = interrupted(&opts, 0, true) {
+            early_stop = Some(stop);
             break;
         }
         if let Err(why) = s.step(Phase::Settle, None) {
@@ -290,9 +297,8 @@ pub fn run(plan: &RunPlan, mut observer: Option<&mut dyn Observer>, mut opts: Ru
         if early_stop.is_some() {
             break;
         }
-        let sig = opts.interrupt.as_ref().map_or(0, |f| f.load(Ordering::Relaxed));
-        if sig != 0 {
-            early_stop = Some(EarlyStop { status: RunStatus::Interrupted, reason: format!("interrupted by {}", signal_name(sig)), step, settling: false, recording: false });
+        if let Some(stop) = interrupted(&opts, step, false) {
+            early_stop = Some(stop);
             break;
         }
         if let Err(why) = s.step(Phase::Run(step), observer.as_deref_mut()) {

@@ -76,9 +76,6 @@ pub(super) fn weld_time_constant(scene: &Scene) -> Option<f64> {
         .reduce(f64::max)
 }
 
-/// Why the feedback is likely unstable at step `dt`, for a divergence message (empty when
-/// it is not): a PD loop sampled at `dt` is stable only while `kp dt^2` and `kd dt` are well
-/// below 1.
 /// The hint of a divergence when the experiment sets MuJoCo's constraint-solver budget
 /// (`mujoco:` `solver`, `iterations`, `tolerance`, `ls_iterations`, `ls_tolerance`): a solver
 /// stopped short leaves the welds soft, and the arms then drift from the object. Empty when
@@ -86,7 +83,7 @@ pub(super) fn weld_time_constant(scene: &Scene) -> Option<f64> {
 pub(super) fn solver_hint(m: &crate::experiment::mujoco::MujocoSpec) -> String {
     let mut set = Vec::new();
     if let Some(s) = m.solver {
-        set.push(format!("solver {}", serde_json::to_value(s).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()));
+        set.push(format!("solver {}", crate::report::summary::name(&s)));
     }
     if let Some(i) = m.iterations {
         set.push(format!("iterations {i}"));
@@ -109,6 +106,9 @@ pub(super) fn solver_hint(m: &crate::experiment::mujoco::MujocoSpec) -> String {
     )
 }
 
+/// Why the feedback is likely unstable at step `dt`, for a divergence message (empty when
+/// it is not): a PD loop sampled at `dt` is stable only while `kp dt^2` and `kd dt` are well
+/// below 1.
 pub(super) fn gains_hint(feedback: &Feedback, dt: f64) -> String {
     let Feedback::Pd { position, orientation } = feedback else { return String::new() };
     let kp = position.kp.max(orientation.kp);

@@ -105,7 +105,6 @@ impl Stepper<'_> {
         }
         let div = spec.control.divergence;
         let hint = || gains_hint(&spec.control.feedback, plan.dt) + &solver_hint(&spec.mujoco);
-        let gains_unstable = || !gains_hint(&spec.control.feedback, plan.dt).is_empty();
         if !(pos_err <= div.position_error_m && rot_err <= div.orientation_error_rad) {
             return Err(stop_as(
                 RunStatus::Diverged,
@@ -120,9 +119,11 @@ impl Stepper<'_> {
         }
         // A failure of the controller or a singular distribution after an unstable feedback
         // has thrown the arms about is a divergence, with its cause.
+        // (The status follows the gains alone; the solver's hint only adds to the text.)
         let unstable = |what: String| {
-            let status = if gains_unstable() { RunStatus::Diverged } else { RunStatus::Failed };
-            stop_as(status, format!("{what}{}", hint()))
+            let gains = gains_hint(&spec.control.feedback, plan.dt);
+            let status = if gains.is_empty() { RunStatus::Failed } else { RunStatus::Diverged };
+            stop_as(status, format!("{what}{gains}{}", solver_hint(&spec.mujoco)))
         };
         // The state before the step, for the observer's tick only.
         if record && observer.is_some() {

@@ -113,8 +113,6 @@ const MIN_OBJECT_INERTIA: f64 = 1e-13;
 /// MuJoCo would refuse, naming the flags (`Payload`'s mass and size; the scenes' own objects
 /// pass).
 fn check_object(spec: &SceneSpec) -> Result<(), SceneError> {
-    // As typed for everyday values, in exponent form for the extremes.
-    let human = |x: f64| if (1e-4..1e7).contains(&x.abs()) { format!("{x}") } else { format!("{x:e}") };
     let bad = |reason: String| Err(SceneError::BadRequest { reason });
     let m = spec.mass;
     // The generated scenes' gravity (`mjcf.rs`): 9.81 m/s^2.
@@ -122,7 +120,7 @@ fn check_object(spec: &SceneSpec) -> Result<(), SceneError> {
     if m > max_mass {
         return bad(format!(
             "--payload-mass {} kg: its weight ({:.3e} N) is past the {:e} N the distributor accepts in a wrench entry; at most {max_mass:.3e} kg",
-            human(m),
+            crate::experiment::overrides::as_typed(m),
             m * 9.81,
             crate::distributor::MAX_MAGNITUDE
         ));
@@ -134,7 +132,7 @@ fn check_object(spec: &SceneSpec) -> Result<(), SceneError> {
             "--payload-mass / --payload-size: the payload's mass {} kg and principal inertia [{}] kg m^2 go below \
              {MIN_OBJECT_INERTIA:e}, under MuJoCo's floor for a moving body (mjMINVAL, 1e-15) once written; use a \
              heavier or larger payload",
-            human(m),
+            crate::experiment::overrides::as_typed(m),
             inertia.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(", ")
         ));
     }
