@@ -129,11 +129,14 @@ impl<'m> MjSide<'m> {
     }
 }
 
-/// `tri_arm.xml` without arms `a1`, `a2`, the object, welds, actuators and keyframe.
+/// `tri_arm.xml` cut down to arm `a0`: the object body (written first since the scenes put
+/// it before the arms, README "Scale in N") and arms `a1`, `a2` removed, so nv = 6.
 fn a0_only_xml() -> String {
     let xml = std::fs::read_to_string(SCENE).unwrap();
+    let o = xml.find(r#"<body name="object""#).unwrap();
+    let o_end = o + xml[o..].find("</body>").unwrap() + "</body>".len();
     let a = xml.find(r#"<body name="a1_base""#).unwrap();
-    format!("{}</worldbody>\n</mujoco>\n", &xml[..a])
+    format!("{}{}</worldbody>\n</mujoco>\n", &xml[..o], &xml[o_end..a])
 }
 
 fn close(a: f64, b: f64, what: &str) {
@@ -178,11 +181,14 @@ fn benches(c: &mut Criterion) {
     let single = MjModel::from_xml_string(&a0_only_xml()).unwrap();
     assert_eq!(single.nv(), 6);
     let single_arm = scene_arm(&single, 0).unwrap();
-    assert_eq!(single_arm, arms[0], "a0 differs between tri_arm and a0_only");
+    // The same arm up to its MuJoCo indices (the object's free joint comes first in tri_arm).
+    let reindexed = single_arm.clone().with_mujoco_indices(arms[0].mujoco_dofs().to_vec(), arms[0].mujoco_qpos().to_vec()).unwrap();
+    assert_eq!(reindexed, arms[0], "a0 differs between tri_arm and a0_only");
+    let a0_qpos: Vec<f64> = arms[0].mujoco_qpos().iter().map(|&a| qpos[a]).collect();
 
-    let mut nat_a0 = NativeArm::new(arms[0].clone(), &qpos);
+    let mut nat_a0 = NativeArm::new(single_arm.clone(), &a0_qpos);
     let mut nat_all: Vec<NativeArm> = arms.iter().map(|a| NativeArm::new(a.clone(), &qpos)).collect();
-    let mut mj_single = MjSide::new(&single, &qpos[..6], std::slice::from_ref(&single_arm));
+    let mut mj_single = MjSide::new(&single, &a0_qpos, std::slice::from_ref(&single_arm));
     let mut mj_tri = MjSide::new(tri, &qpos, &arms);
 
     check_agreement(&mut nat_a0, &mut mj_single, &point);
