@@ -65,27 +65,26 @@ impl Arm {
     fn rnea(&self, st: &mut ArmState, qdd: &[f64], tau: &mut [f64]) {
         let ArmState { s, sdot, vel, acc, force, inertia, qd, .. } = st;
         let mut a = Motion { ang: nalgebra::Vector3::zeros(), lin: -self.gravity() };
-        let mut dof = 0;
-        for (li, link) in self.links().iter().enumerate() {
-            for _ in &link.joints {
-                a.add_scaled(&s[dof], qdd[dof]);
-                a.add_scaled(&sdot[dof], qd[dof]);
-                dof += 1;
+        // The dofs in order, link by link (iterators: no index checks in the loops).
+        let mut dofs = s.iter().zip(sdot.iter()).zip(qdd.iter().zip(qd.iter()));
+        let per_link = self.links().iter().zip(acc.iter_mut()).zip(inertia.iter().zip(vel.iter()).zip(force.iter_mut()));
+        for ((link, acc), ((link_inertia, v), force)) in per_link {
+            for ((sj, sdj), (&qddj, &qdj)) in dofs.by_ref().take(link.joints.len()) {
+                a.add_scaled(sj, qddj);
+                a.add_scaled(sdj, qdj);
             }
-            acc[li] = a;
-            let (link_inertia, v) = (&inertia[li], &vel[li]);
+            *acc = a;
             let mut f = link_inertia.mul(&a);
             f.add(&v.cross_force(&link_inertia.mul(v)));
-            force[li] = f;
+            *force = f;
         }
         let mut total = Force::zero();
-        let mut dof = self.dof();
-        for (li, link) in self.links().iter().enumerate().rev() {
-            total.add(&force[li]);
-            force[li] = total;
-            for j in link.joints.iter().rev() {
-                dof -= 1;
-                tau[dof] = s[dof].dot(&total) + j.armature * qdd[dof] + j.damping * qd[dof];
+        let mut dofs = s.iter().zip(tau.iter_mut()).zip(qdd.iter().zip(qd.iter())).rev();
+        for (link, force) in self.links().iter().zip(force.iter_mut()).rev() {
+            total.add(force);
+            *force = total;
+            for (j, ((sj, t), (&qddj, &qdj))) in link.joints.iter().rev().zip(dofs.by_ref()) {
+                *t = sj.dot(&total) + j.armature * qddj + j.damping * qdj;
             }
         }
     }

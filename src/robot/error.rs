@@ -66,6 +66,10 @@ pub(crate) fn check_finite_named(
     values: &[f64],
     names: &dyn Fn(usize) -> String,
 ) -> Result<(), RobotError> {
+    // Fast path without a branch per entry: `v * 0` is (+-)0 for a finite `v` and NaN otherwise.
+    if values.iter().map(|v| v * 0.0).sum::<f64>() == 0.0 {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => {

@@ -56,6 +56,17 @@ fn mix_columns<const A: usize, const B: usize>(r: &mut Matrix3<f64>, d: f64, s: 
     }
 }
 
+/// `r s r^T` for a symmetric `s` (the body-frame inertia to world axes): `b = r s` as
+/// nalgebra's product, then the upper triangle of `b r^T` (each entry summed in nalgebra's
+/// order) mirrored below, so the result is exactly symmetric at two thirds of the products.
+#[inline]
+fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
+    let b = r * s;
+    let e = |i: usize, j: usize| b[(i, 0)] * r[(j, 0)] + b[(i, 1)] * r[(j, 1)] + b[(i, 2)] * r[(j, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
 impl Arm {
     /// Forward kinematics at joint positions `q` (n entries, rad or m; MuJoCo `qpos` of the
     /// arm's joints): world pose of every link, world joint axes and anchors, motion axes and
@@ -69,9 +80,16 @@ impl Arm {
         let o = self.base().pos;
         let mut parent = *self.base();
         let mut dof = 0;
-        for (li, link) in self.links().iter().enumerate() {
-            let mut r = parent.rot * link.rot;
-            let mut p = parent.pos + parent.rot * link.pos;
+        for (li, (link, &(rot_identity, pos_axis))) in self.links().iter().zip(&self.link_shape).enumerate() {
+            // A link frame not rotated from its parent's, or offset along one parent axis (most
+            // MJCF arms, UR5e's), skips the products with the exact zeros and ones: the same
+            // numbers up to the sign of a zero.
+            let mut r = if rot_identity { parent.rot } else { parent.rot * link.rot };
+            let mut p = match pos_axis {
+                Some(None) => parent.pos,
+                Some(Some(k)) => parent.pos + parent.rot.column(k) * link.pos[k],
+                None => parent.pos + parent.rot * link.pos,
+            };
             for j in &link.joints {
                 // A joint along a body-frame coordinate axis through the body origin (most
                 // MJCF arms, UR5e's) skips the products with the exact zeros and ones of its
@@ -105,8 +123,7 @@ impl Arm {
             }
             let pose = Pose { rot: r, pos: p };
             let c = pose.transform_point(&link.com) - o;
-            let ic = r * link.inertia * r.transpose();
-            st.inertia[li] = SpatialInertia::from_com(link.mass, &c, &ic);
+            st.inertia[li] = SpatialInertia::from_com(link.mass, &c, &rotate_symmetric(&r, &link.inertia));
             st.link_pose[li] = pose;
             parent = pose;
         }

@@ -242,9 +242,15 @@ impl Default for SpatialInertia {
 impl SpatialInertia {
     /// Mass `m`, centre of mass `c` (relative to `o`), inertia `ic` about the centre of mass;
     /// the parallel-axis theorem gives `io = ic + m ([c]x [c]x^T)`.
+    /// `ic` must be symmetric (its upper triangle is read). Written out entry by entry: the
+    /// operations of `ic + (I cc - c c^T) m` less its products with the identity's zeros and
+    /// ones (the same numbers up to the sign of a zero), once per entry of the symmetric result.
     pub(crate) fn from_com(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
         let cc = c.dot(c);
-        let io = ic + (Matrix3::identity() * cc - c * c.transpose()) * m;
+        let d = |i: usize| (cc - c[i] * c[i]) * m + ic[(i, i)];
+        let o = |i: usize, j: usize| (-(c[i] * c[j])) * m + ic[(i, j)];
+        let (xy, xz, yz) = (o(0, 1), o(0, 2), o(1, 2));
+        let io = Matrix3::new(d(0), xy, xz, xy, d(1), yz, xz, yz, d(2));
         SpatialInertia { m, h: c * m, io }
     }
     pub(crate) fn add(&mut self, o: &SpatialInertia) {

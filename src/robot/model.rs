@@ -165,6 +165,10 @@ pub struct Arm {
     /// Per dof, for [`Arm::forward_kinematics`]: the coordinate axis (0, 1, 2) the joint's unit
     /// axis is exactly, if it is one, and whether its anchor is exactly zero.
     pub(crate) fk_shape: Vec<(Option<usize>, bool)>,
+    /// Per link, for [`Arm::forward_kinematics`]: whether its `rot` is exactly the identity, and
+    /// the one coordinate axis its `pos` lies on exactly (`Some(None)`: `pos` is zero; `None`: a
+    /// general offset).
+    pub(crate) link_shape: Vec<(bool, Option<Option<usize>>)>,
     mj_dof: Vec<usize>,
     mj_qpos: Vec<usize>,
 }
@@ -255,7 +259,19 @@ impl Arm {
                 (unit, jt.anchor == Vector3::zeros())
             })
             .collect();
-        Ok(Arm { name, base, links, grasp, gravity, dof_link, dof_joint, fk_shape, mj_dof: Vec::new(), mj_qpos: Vec::new() })
+        let link_shape = links
+            .iter()
+            .map(|l| {
+                let nonzero: Vec<usize> = (0..3).filter(|&k| l.pos[k] != 0.0).collect();
+                let pos = match nonzero.as_slice() {
+                    [] => Some(None),
+                    [k] => Some(Some(*k)),
+                    _ => None,
+                };
+                (l.rot == Matrix3::identity(), pos)
+            })
+            .collect();
+        Ok(Arm { name, base, links, grasp, gravity, dof_link, dof_joint, fk_shape, link_shape, mj_dof: Vec::new(), mj_qpos: Vec::new() })
     }
 
     /// Record, for each joint, its dof address (`qvel` index) and `qpos` address in the MuJoCo

@@ -203,6 +203,12 @@ fn stale_or_foreign_state_and_bad_input_are_errors() {
     assert!(a0.grasp_jdot_qdot(&st).is_err(), "no velocity yet");
     let err = a0.forward_kinematics(&[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0], &mut st).unwrap_err();
     assert!(err.to_string().contains("a0_j3"), "{err}");
+    // Infinities too, of either sign, next to huge finite values (which pass).
+    let err = a0.forward_kinematics(&[1e308, 0.0, 0.0, 0.0, f64::NEG_INFINITY, 0.0], &mut st).unwrap_err();
+    assert!(err.to_string().contains("a0_j5"), "{err}");
+    let err = a0.update_velocity(&[0.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0], &mut st).unwrap_err();
+    assert!(err.to_string().contains("a0_j2"), "{err}");
+    a0.forward_kinematics(&[1e308, -1e308, 0.0, 0.0, 0.0, 0.0], &mut st).unwrap();
     assert!(a0.forward_kinematics(&[0.0; 5], &mut st).is_err());
     assert!(a1.forward_kinematics(&[0.0; 3], &mut st).is_err(), "state of another arm");
     assert!(a0.point_jacobian(&st, 9, &Vector3::zeros(), &mut jac).is_err());
