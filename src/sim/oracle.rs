@@ -14,14 +14,20 @@
 //! - [`weld_wrenches`]: the wrench `F_k` each weld actually transmits to the object in a running
 //!   simulation, from its `efc_force` rows (`sum_k F_k = w_obj`).
 
-use mujoco_rs::mujoco_c::{mj_jac, mj_jacDot, mj_mulM, mjtConstraint, mjtDisableBit, mjtEnableBit, mjtJoint};
+use mujoco_rs::mujoco_c::{mj_jac, mj_jacDot, mj_mulM, mjtDisableBit, mjtEnableBit, mjtJoint};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::traits::ModelType;
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 
-use super::bridge::{self, WeldGeometry};
+use super::bridge;
 use super::scene::{obj_name, Layout, ObjectJoints, Scene};
-use crate::robot::TaskSpace;
+
+mod chain;
+mod welds;
+
+use chain::chain_motion;
+pub use chain::chain_jacobian;
+pub use welds::weld_wrenches;
 
 /// Errors of the oracle; `file` is the scene's file, and the joint or weld is named.
 #[derive(Debug, thiserror::Error)]
@@ -408,236 +414,8 @@ fn fill_terms<M: ModelType>(lay: &Layout, model: &MjModel, data: &MjData<M>, qfr
     object_block_into(lay, &data.xmat()[ob], qfrc, out.object_wrench.as_mut_slice());
 }
 
-/// The task Jacobian `[jacp; jacr]` (rows of `task`, m x cols.len()) of the world point `point`
-/// attached to body `body`, columns `cols` (dof addresses), written into `out` (m x cols.len()):
-/// MuJoCo's `mj_jac` (engine_support.c: offset from the root's `subtree_com`, the welded
-/// body's dof chain walked through `dof_parentid`, `jacp = cdof_lin + cdof_ang x offset`,
-/// `jacr = cdof_ang`) on the same `cdof`, restricted to those columns; a column off the chain is
-/// zero, as in `mj_jac`. It visits the chain only (O(chain length x cols)), where `mj_jac`
-/// first clears its two 3 x nv outputs. Needs `mj_kinematics` and `mj_comPos` (here
-/// `mj_inverse`) at the state.
-///
-/// # Panics
-/// When `out` is not m x cols.len() or an index is out of range (programming errors).
-pub fn chain_jacobian<M: ModelType>(model: &MjModel, data: &MjData<M>, body: usize, point: &[f64; 3], cols: &[usize], task: TaskSpace, out: &mut DMatrix<f64>) {
-    let rows = task.rows();
-    let m = rows.len();
-    assert_eq!(out.shape(), (m, cols.len()), "chain_jacobian: out must be m x cols");
-    out.as_mut_slice().fill(0.0);
-    let com = data.subtree_com()[model.body_rootid()[body] as usize];
-    let offset = [point[0] - com[0], point[1] - com[1], point[2] - com[2]];
-    let cdof = data.cdof();
-    let out = out.as_mut_slice();
-    for (d, c) in chain_columns(model, body, cols) {
-        put_rows(&jacobian_column(&cdof[d], &offset), rows, &mut out[c * m..(c + 1) * m]);
-    }
-}
-
-/// `mj_jac`'s column `[jacp; jacr]` of the dof whose `cdof` is `v` (rot:lin) at the point
-/// `offset` from the root's `subtree_com`: `mju_cross(tmp, cdof, offset)`, then
-/// `jacp = cdof[3..6] + tmp`, `jacr = cdof[0..3]`.
-#[inline(always)]
-fn jacobian_column(v: &[f64; 6], offset: &[f64; 3]) -> [f64; 6] {
-    let tmp = cross3(&[v[0], v[1], v[2]], offset);
-    [v[3] + tmp[0], v[4] + tmp[1], v[5] + tmp[2], v[0], v[1], v[2]]
-}
-
-/// `a x b` in `mji_cross`'s order of operations.
-#[inline(always)]
-fn cross3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-/// The task rows `rows` of the spatial column `col` (`[linear; angular]`) into `out` (m).
-#[inline(always)]
-fn put_rows(col: &[f64; 6], rows: &[usize], out: &mut [f64]) {
-    if rows.len() == 6 {
-        // All six rows, in order.
-        out.copy_from_slice(col);
-    } else {
-        for (o, &r) in out.iter_mut().zip(rows) {
-            *o = col[r];
-        }
-    }
-}
-
-/// The dofs on `body`'s chain (its welded body's last dof, then `dof_parentid` up to the root)
-/// that are in `cols`, as `(dof, position in cols)`, from the last dof up. An arm's `cols` are
-/// its chain in order, so each is found at a cursor moving down `cols`; others by a search.
-fn chain_columns<'a>(model: &'a MjModel, body: usize, cols: &'a [usize]) -> impl Iterator<Item = (usize, usize)> + 'a {
-    let welded = model.body_weldid()[body] as usize;
-    let dofnum = model.body_dofnum()[welded] as usize;
-    let parent = model.dof_parentid();
-    let mut i: i64 = if dofnum == 0 { -1 } else { (model.body_dofadr()[welded] as usize + dofnum - 1) as i64 };
-    let mut cursor = cols.len();
-    std::iter::from_fn(move || {
-        while i >= 0 {
-            let d = i as usize;
-            i = i64::from(parent[d]);
-            let c = if cursor > 0 && cols[cursor - 1] == d {
-                cursor -= 1;
-                Some(cursor)
-            } else {
-                cols.iter().position(|&x| x == d)
-            };
-            if let Some(c) = c {
-                return Some((d, c));
-            }
-        }
-        None
-    })
-}
-
-/// [`chain_jacobian`] into `jacobian` (m x cols.len()) and, in the same walk up the chain,
-/// `Jdot qdot` (rows of `task`, m, into `out`) of the world point `point` attached to body `body`,
-/// summed over the dofs `cols` (`scratch`: m x cols.len(), the `Jdot` columns on return;
-/// m/s^2 and rad/s^2, world frame): MuJoCo's `mj_jacDot` (engine_support.c, 3.17) column by
-/// column, `jacr = cdof_dot_ang` and
-/// `jacp = cdof_dot_lin + cdof_dot_ang x offset + cdof_ang x pvel_lin` with `offset` the point
-/// relative to the root's `subtree_com` and `pvel_lin = cvel_lin - offset x cvel_ang` the point's
-/// velocity (`mju_transformSpatial`), each column times `qvel` and added in the order of `cols`,
-/// as nalgebra's product of `mj_jacDot`'s output with `qvel` in [`Oracle::evaluate`]. A dof
-/// off the chain adds nothing. Hinge and slide dofs only (an arm's, which the scene layout
-/// enforces: a ball or free joint's `cdof_dot` would need `mj_jacDot`'s quaternion
-/// correction). Needs `mj_kinematics`, `mj_comPos` and `mj_comVel` at the state (`mj_step1`).
-///
-/// # Panics
-/// When a buffer has the wrong shape or an index is out of range (programming errors).
-#[allow(clippy::too_many_arguments)] // the arguments of `chain_jacobian` plus the three outputs
-fn chain_motion<M: ModelType>(
-    model: &MjModel,
-    data: &MjData<M>,
-    body: usize,
-    point: &[f64; 3],
-    cols: &[usize],
-    task: TaskSpace,
-    jacobian: &mut DMatrix<f64>,
-    scratch: &mut DMatrix<f64>,
-    out: &mut [f64],
-) {
-    let rows = task.rows();
-    let m = rows.len();
-    assert_eq!(out.len(), m, "chain_motion: out must have m entries");
-    assert_eq!(jacobian.shape(), (m, cols.len()), "chain_motion: jacobian must be m x cols");
-    assert_eq!(scratch.shape(), (m, cols.len()), "chain_motion: scratch must be m x cols");
-    jacobian.as_mut_slice().fill(0.0);
-    scratch.as_mut_slice().fill(0.0);
-    let com = data.subtree_com()[model.body_rootid()[body] as usize];
-    let offset = [point[0] - com[0], point[1] - com[1], point[2] - com[2]];
-    let cv = &data.cvel()[body];
-    // mju_transformSpatial(pvel, cvel, 0, point, com): lin - (point - com) x rot.
-    let dxw = cross3(&offset, &[cv[0], cv[1], cv[2]]);
-    let pvel = [cv[3] - dxw[0], cv[4] - dxw[1], cv[5] - dxw[2]];
-    let (cdof, cdof_dot) = (data.cdof(), data.cdof_dot());
-    let (jac_out, cols_out) = (jacobian.as_mut_slice(), scratch.as_mut_slice());
-    // One walk up the chain: `mj_jac`'s column and `mj_jacDot`'s (a dof off the chain keeps
-    // its zeros).
-    for (d, c) in chain_columns(model, body, cols) {
-        let (v, vd) = (&cdof[d], &cdof_dot[d]);
-        put_rows(&jacobian_column(v, &offset), rows, &mut jac_out[c * m..(c + 1) * m]);
-        let t1 = cross3(&[vd[0], vd[1], vd[2]], &offset);
-        let t2 = cross3(&[v[0], v[1], v[2]], &pvel);
-        let col = [vd[3] + t1[0] + t2[0], vd[4] + t1[1] + t2[1], vd[5] + t1[2] + t2[2], vd[0], vd[1], vd[2]];
-        put_rows(&col, rows, &mut cols_out[c * m..(c + 1) * m]);
-    }
-    // Times qvel, added in the order of `cols` (nalgebra's column-by-column product).
-    let qvel = data.qvel();
-    if m == 6 {
-        // The same sums on a fixed-size accumulator (unrolled, no bounds checks).
-        let mut acc = [0.0; 6];
-        for (col, &c) in cols_out.chunks_exact(6).zip(cols) {
-            let qd = qvel[c];
-            for (a, &v) in acc.iter_mut().zip(col) {
-                *a += v * qd;
-            }
-        }
-        out.copy_from_slice(&acc);
-        return;
-    }
-    out.fill(0.0);
-    for (col, &c) in cols_out.chunks_exact(m).zip(cols) {
-        let qd = qvel[c];
-        for (o, &v) in out.iter_mut().zip(col) {
-            *o += v * qd;
-        }
-    }
-}
-
 /// The joint whose `qpos` block holds index `i`.
 fn qpos_joint(model: &MjModel, i: usize) -> usize {
     let adr = model.jnt_qposadr();
     (0..adr.len()).rev().find(|&j| adr[j] as usize <= i).unwrap_or(0)
-}
-
-/// The wrench `F_k` (m-vector, world frame at `O`, `[force; moment]`) that each weld `a{k}_weld`
-/// transmits to the object in `data`, from the weld's 6 `efc_force` rows and the body poses
-/// (`xpos`, `xquat`) of the same pipeline pass (see `bridge::weld_rows_to_object_wrench`).
-///
-/// `data` must belong to `scene`'s model (equality enabled) and have run `mj_forward` or
-/// `mj_step`. A weld that is inactive (`eq_active` false or equality disabled) transmits zero.
-/// With the object's weight as the only other load, `sum_k F_k = w_obj`.
-///
-/// # Errors
-/// [`OracleError::ModelMismatch`] for data of another model; [`OracleError::NoWeldRows`] when
-/// the constraint pipeline has not run; [`OracleError::WeldRows`] for an unexpected row layout.
-pub fn weld_wrenches<M: ModelType>(scene: &Scene, data: &MjData<M>) -> Result<Vec<DVector<f64>>, OracleError> {
-    let lay = scene.layout();
-    let file = || scene.file.clone();
-    let model = data.model();
-    let sizes = [(model.nq() as usize, lay.nq), (model.nv() as usize, lay.nv), (model.neq() as usize, lay.neq), (model.nbody() as usize, lay.nbody)];
-    if sizes.iter().any(|(a, b)| a != b) {
-        return Err(OracleError::ModelMismatch { file: file(), reason: format!("(nq, nv, neq, nbody) differ: {sizes:?}") });
-    }
-    let m = lay.task.dim();
-    let off = mjtDisableBit::mjDSBL_EQUALITY as i32 | mjtDisableBit::mjDSBL_CONSTRAINT as i32;
-    let disabled = model.opt().disableflags & off != 0;
-    let (types, ids) = (data.efc_type(), data.efc_id());
-    // SAFETY: efc_force is filled by the constraint solver of mj_forward / mj_step; rows are
-    // only read when the constraint rows exist (nefc > 0), which that same pass created.
-    let force = unsafe { data.efc_force() };
-    let (xpos, xquat) = (data.xpos(), data.xquat());
-    let ob = lay.object.body;
-    let o = Vector3::from(xpos[ob]);
-    // Each equality's first row and row count, in one pass over the rows (a scan per weld made
-    // this O(N nefc), i.e. O(N^2)).
-    let neq = model.neq() as usize;
-    let (mut first, mut count) = (vec![usize::MAX; neq], vec![0usize; neq]);
-    for r in 0..types.len() {
-        if types[r] == mjtConstraint::mjCNSTR_EQUALITY && let Some(e) = usize::try_from(ids[r]).ok().filter(|&e| e < neq) {
-            first[e] = first[e].min(r);
-            count[e] += 1;
-        }
-    }
-    let mut out = Vec::with_capacity(lay.arms.len());
-    for arm in &lay.arms {
-        let wname = || obj_name(model, MjtObjBase::mjOBJ_EQUALITY, arm.weld);
-        if model.eq_obj1id()[arm.weld] as usize != arm.ee_body || model.eq_obj2id()[arm.weld] as usize != ob {
-            return Err(OracleError::ModelMismatch { file: file(), reason: format!("weld `{}` joins other bodies", wname()) });
-        }
-        if disabled || !data.eq_active()[arm.weld] {
-            out.push(DVector::zeros(m));
-            continue;
-        }
-        let (r0, n) = (first[arm.weld], count[arm.weld]);
-        if n == 0 {
-            return Err(OracleError::NoWeldRows { file: file(), weld: wname() });
-        }
-        // Six consecutive rows: the count, and every row of the block belonging to this weld.
-        let consecutive = r0 + 6 <= types.len() && (r0..r0 + 6).all(|r| types[r] == mjtConstraint::mjCNSTR_EQUALITY && ids[r] as usize == arm.weld);
-        if n != 6 || !consecutive || force.len() < r0 + 6 {
-            return Err(OracleError::WeldRows { file: file(), weld: wname(), rows: n });
-        }
-        let efc: [f64; 6] = force[r0..r0 + 6].try_into().expect("six rows");
-        let eq = &model.eq_data()[arm.weld];
-        let g = WeldGeometry {
-            q0: xquat[arm.ee_body],
-            q1: xquat[ob],
-            x1: xpos[ob],
-            anchor: [eq[0], eq[1], eq[2]],
-            relquat: [eq[6], eq[7], eq[8], eq[9]],
-            torquescale: eq[10],
-        };
-        out.push(lay.task.select(&bridge::weld_rows_to_object_wrench(&efc, &g, &o)));
-    }
-    Ok(out)
 }
