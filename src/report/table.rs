@@ -94,9 +94,11 @@ impl Table {
     }
 }
 
-/// `v` with `prec` decimals, `-` when not measured.
+/// `v` with `prec` decimals, `-` when not measured; from 1e9 in magnitude in scientific
+/// notation with `prec` decimals (`8.6684e13`), which keeps a blown-up figure (an unstable
+/// run's powers) in its column.
 pub fn fixed(v: Option<f64>, prec: usize) -> String {
-    or_dash(v, |x| format!("{x:.prec$}"))
+    or_dash(v, |x| if x.abs() >= 1e9 && x.is_finite() { format!("{x:.prec$e}") } else { format!("{x:.prec$}") })
 }
 
 /// `v` with at least `digits` significant digits and at least `min_decimals` decimals, in
@@ -127,6 +129,16 @@ pub fn or_dash<T>(v: Option<T>, show: impl FnOnce(T) -> String) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fixed_switches_to_scientific_for_huge_figures_only() {
+        assert_eq!(fixed(Some(2767.50817), 4), "2767.5082");
+        assert_eq!(fixed(Some(999_999_999.0), 1), "999999999.0");
+        assert_eq!(fixed(Some(86_683_708_737_751.36), 4), "8.6684e13");
+        assert_eq!(fixed(Some(-1e9), 2), "-1.00e9");
+        assert_eq!(fixed(None, 4), "-");
+        assert_eq!(fixed(Some(f64::INFINITY), 1), "inf");
+    }
 
     #[test]
     fn columns_pad_align_and_never_cut() {

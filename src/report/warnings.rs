@@ -37,6 +37,13 @@ pub enum WarningKind {
     /// time constants, or the planned-vs-transmitted wrench error of the first
     /// `START_WINDOW_S` of the run above `START_WRENCH_LIMIT`.
     ShortSettle,
+    /// The planned-vs-transmitted wrench error of the first `START_WINDOW_S` of the run above
+    /// `START_WRENCH_LIMIT` although the welds had settled (the first tick's error under
+    /// `SETTLED_START_LIMIT`): the soft welds lag a fast start of the trajectory.
+    FastStart,
+    /// The feedback's gains are unstable at the timestep (`kp dt^2` or `kd dt` too large; not
+    /// about steps): the run diverges, or, if too short to, completes with meaningless figures.
+    UnstableGains,
 }
 
 /// One warning.
@@ -65,3 +72,11 @@ pub const START_WINDOW_S: f64 = 0.1;
 /// 3.4e-4, 64 arms 0.42 (0.0013 with a 0.5 s settle); every shipped experiment stays below 1e-4.
 #[cfg_attr(not(feature = "sim"), allow(dead_code))] // used by the run's tally
 pub const START_WRENCH_LIMIT: f64 = 0.01;
+
+/// Wrench error (relative) of the first recorded tick (t = 0) under which the welds had taken
+/// up the load, so that a larger error later in [`START_WINDOW_S`] is the motion's, not the
+/// settle's. Measured: a 64-arm ring after the default 0.05 s settle 0.025 at t = 0 (0.42 at
+/// 0.01 s); `tests/data/experiments/set_waypoints.yaml` (1 mm in 20 ms) 6.8e-11 at t = 0, 0.33
+/// at 0.01 s with a 1 s settle.
+#[cfg_attr(not(feature = "sim"), allow(dead_code))] // used by the run's tally
+pub const SETTLED_START_LIMIT: f64 = START_WRENCH_LIMIT / 10.0;

@@ -138,3 +138,32 @@ fn a_disk_that_fills_up_mid_run_is_disk_full_with_the_figures_printed() {
     let ins: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("inspect.json")).unwrap()).unwrap_or(serde_json::Value::Null);
     assert!(ins.is_object(), "inspect read the cut recording");
 }
+
+#[test]
+fn gains_unstable_at_the_timestep_are_warned_even_when_the_run_completes() {
+    // kp dt^2 = 1000 at 1 ms: too short to diverge in 0.02 s, so the run completes, with
+    // meaningless powers; the summary says why before anyone reads them, and --strict fails.
+    let dir = out_dir("unstable_gains");
+    let o = coload()
+        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--format", "json", "--strict"])
+        .args(["--set", "control.feedback.position.kp=1e9", "--duration", "0.02", "--set", "record.mcap=false", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(s["status"], "completed", "{s}");
+    assert_eq!(o.status.code(), Some(7), "--strict with a warning");
+    let w = s["warnings"].as_array().unwrap();
+    let gains = w.iter().find(|w| w["kind"] == "unstable_gains").unwrap_or_else(|| panic!("no unstable_gains warning: {w:?}"));
+    assert_eq!(gains["steps"], 0);
+    let msg = gains["message"].as_str().unwrap();
+    assert!(msg.contains("control.feedback: the feedback is unstable at this timestep: kp dt^2 = 1000.000"), "{msg}");
+    assert!(msg.contains("lower control.feedback or the timestep"), "{msg}");
+    // The shipped gains are not warned.
+    let o = coload()
+        .args(["run", experiment("tri_arm_circle").to_str().unwrap(), "--quiet", "--format", "json"])
+        .args(["--duration", "0.02", "--set", "record.mcap=false", "--out", dir.join("ok").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(s["warnings"].as_array().unwrap().iter().all(|w| w["kind"] != "unstable_gains"), "{s}");
+}

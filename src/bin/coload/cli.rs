@@ -69,7 +69,7 @@ pub(crate) enum Command {
         /// Scene file (MJCF following models/README.md).
         model: PathBuf,
         /// Number of random states.
-        #[arg(long, default_value_t = 20, allow_negative_numbers = true, value_parser = parse_count)]
+        #[arg(long, default_value_t = 20, allow_negative_numbers = true, value_parser = parse_samples)]
         samples: usize,
         /// Seed of the random states.
         #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = parse_seed)]
@@ -105,7 +105,8 @@ pub(crate) enum Command {
         #[arg(long, short)]
         quiet: bool,
         /// Exit 7 when the run completed with warnings (infeasible caps, caps or torque limits
-        /// exceeded, clamped actuators, iteration limits, a short settle phase).
+        /// exceeded, clamped actuators, iteration limits, a short settle or a fast start,
+        /// gains unstable at the timestep; the summary's `warnings`).
         #[arg(long)]
         strict: bool,
     },
@@ -193,7 +194,7 @@ pub(crate) struct SweepArgs {
     /// Output folder (new, empty, or holding this study's earlier sweep).
     #[arg(long, short)]
     pub(crate) out: PathBuf,
-    /// Worker threads (default: the available cores).
+    /// Worker threads (default, or 0: the available cores).
     #[arg(long, short)]
     pub(crate) jobs: Option<usize>,
     /// Run only the points whose index is I mod N (`I/N`), or `auto`: from a Slurm job
@@ -220,9 +221,17 @@ pub(crate) struct SweepArgs {
     pub(crate) no_report: bool,
 }
 
-/// A count (`--arms`, `--samples`): a whole number 0 or more, said so for `-3` or `2.5`.
+/// A count (`--arms`): a whole number, said so for `-3` or `2.5` (the scene generator checks its range).
 fn parse_count(s: &str) -> Result<usize, String> {
-    s.trim().parse().map_err(|_| format!("`{s}` is not a count: give a whole number, 0 or more"))
+    s.trim().parse().map_err(|_| format!("`{s}` is not a count: give a whole number"))
+}
+
+/// `--samples`: a whole number 1 or more (0 is refused here, not later with another wording).
+fn parse_samples(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("`{s}` is not a number of samples: give a whole number, 1 or more")),
+    }
 }
 
 /// A seed: a whole number from 0 to 2^64 - 1.

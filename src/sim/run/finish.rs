@@ -85,7 +85,7 @@ pub(super) fn summarise(s: &Stepper<'_>, early_stop: Option<EarlyStop>, (setup_s
             let PayloadSummary { mass, com, inertia } = PayloadSummary::new(b.mass, &b.com, &b.inertia);
             Belief { mass, com, inertia, scene: PayloadSummary::new(s.mass, &s.com, &s.inertia) }
         }),
-        warnings: motor_warnings(plan).into_iter().chain(tally.warnings(dt, spec.control.settle, weld_time_constant)).collect(),
+        warnings: motor_warnings(plan).into_iter().chain(gain_warning(plan)).chain(tally.warnings(dt, spec.control.settle, weld_time_constant)).collect(),
         tracking: tally.tracking(),
         wrench_agreement: tally.wrench_agreement(),
         model_agreement: if mujoco_model { None } else { tally.model_agreement() },
@@ -125,6 +125,16 @@ fn motor_warnings(plan: &RunPlan) -> Option<crate::report::warnings::Warning> {
             joints.join(", ")
         ),
     })
+}
+
+/// The `unstable_gains` warning, when the feedback's gains are unstable at the timestep
+/// (`actuate::gains_hint`): known before the first step, and said even when the run is too
+/// short to diverge (a 0.3 s run at `kp dt^2 = 1000` completed with powers of 1e13 and no word).
+fn gain_warning(plan: &RunPlan) -> Option<crate::report::warnings::Warning> {
+    use crate::report::warnings::{Warning, WarningKind};
+    let hint = super::actuate::gains_hint(&plan.experiment.spec.control.feedback, plan.dt);
+    let text = hint.strip_prefix("; ")?;
+    Some(Warning { kind: WarningKind::UnstableGains, steps: 0, message: format!("control.feedback: {text}") })
 }
 
 #[cfg(test)]

@@ -208,6 +208,9 @@ pub struct Accumulators {
     /// Largest planned-vs-transmitted wrench error over the recorded ticks of the first
     /// `report::warnings::START_WINDOW_S` of the run, and its step (the `short_settle` check).
     pub start_wrench: Option<(f64, usize)>,
+    /// The wrench error of the run's first recorded tick (t = 0: the settled state, before the
+    /// trajectory has moved), which tells an unsettled start from a fast one.
+    pub first_wrench: Option<f64>,
     /// Steps on which any arm had an active joint limit.
     pub joint_limit_steps: usize,
 }
@@ -251,6 +254,9 @@ impl Accumulators {
 
     /// Record the wrench error of a tick at `step` in the start window.
     pub fn push_start_wrench(&mut self, err: f64, step: usize) {
+        if self.first_wrench.is_none() {
+            self.first_wrench = Some(err);
+        }
         if self.start_wrench.is_none_or(|(m, _)| err > m) {
             self.start_wrench = Some((err, step));
         }

@@ -3,7 +3,7 @@
 
 use super::{Accumulators, ArmAccumulator};
 use crate::report::summary::steps_to_time;
-use crate::report::warnings::{START_WINDOW_S, START_WRENCH_LIMIT, Warning, WarningKind, short_settle_limit};
+use crate::report::warnings::{SETTLED_START_LIMIT, START_WINDOW_S, START_WRENCH_LIMIT, Warning, WarningKind, short_settle_limit};
 
 /// `x` (relative) as a percentage with two significant digits (`42 %`, `1.3 %`, `0.0013 %`).
 fn percent(x: f64) -> String {
@@ -118,7 +118,26 @@ impl Accumulators {
                 short_settle_limit(tc)
             ));
         }
+        let mut fast = None;
         if let Some((e, k)) = self.start_wrench
+            && e > START_WRENCH_LIMIT
+            && self.clamped_steps == 0
+            && let Some(first) = self.first_wrench
+            && first < SETTLED_START_LIMIT
+        {
+            // Settled at t = 0, then off: the motion's doing, which no settle helps.
+            fast = Some(Warning {
+                kind: WarningKind::FastStart,
+                steps: 0,
+                message: format!(
+                    "the planned-vs-transmitted wrench error reached {} in the first {START_WINDOW_S} s (at t = {} s), above {}, although the welds had taken up the load (at t = 0 it was {}): MuJoCo's soft welds lag the trajectory's fast start, which a longer control.settle does not help; start more gently (a later first waypoint, a ramp) or stiffen the welds (their solref)",
+                    percent(e),
+                    t(k),
+                    percent(START_WRENCH_LIMIT),
+                    percent(first)
+                ),
+            });
+        } else if let Some((e, k)) = self.start_wrench
             && e > START_WRENCH_LIMIT
             && self.clamped_steps == 0
         {
@@ -134,6 +153,7 @@ impl Accumulators {
         if !short.is_empty() {
             w.push(Warning { kind: WarningKind::ShortSettle, steps: 0, message: short.join("; ") });
         }
+        w.extend(fast);
         w
     }
 }
@@ -227,6 +247,21 @@ mod tests {
         // A clamped actuator explains the error instead (its own warning), so no settle advice.
         tally.clamped_steps = 1;
         assert!(tally.warnings(0.001, 0.05, Some(0.002)).iter().all(|w| w.kind != WarningKind::ShortSettle));
+        // Settled at t = 0 (the first tick's error under SETTLED_START_LIMIT), off later: the
+        // motion's fast start, not the settle.
+        let mut fast = Accumulators::default();
+        fast.push_start_wrench(6.8e-11, 0);
+        fast.push_start_wrench(0.33, 10);
+        let w = fast.warnings(0.001, 1.0, Some(0.002));
+        assert_eq!(w.iter().map(|w| w.kind).collect::<Vec<_>>(), [WarningKind::FastStart], "{w:?}");
+        let m = &w[0].message;
+        assert!(m.contains("reached 33 %") && m.contains("at t = 0.01 s") && m.contains("soft welds lag the trajectory's fast start"), "{m}");
+        assert!(!m.contains("raise control.settle"), "{m}");
+        // At the limit the start still counts as unsettled.
+        let mut edge = Accumulators::default();
+        edge.push_start_wrench(SETTLED_START_LIMIT, 0);
+        edge.push_start_wrench(0.33, 10);
+        assert_eq!(edge.warnings(0.001, 1.0, Some(0.002)).iter().map(|w| w.kind).collect::<Vec<_>>(), [WarningKind::ShortSettle]);
         // A settle that rounds to no step at all says so.
         let w = tally.warnings(0.01, 0.004, Some(0.002));
         let short = w.iter().find(|w| w.kind == WarningKind::ShortSettle).expect("warned");
