@@ -110,7 +110,7 @@ fn bad(file: &str, needles: &[&str]) {
 fn bad_input_names_the_file_and_the_field() {
     bad("bad_nan.yaml", &["left", "bias[1]", "finite"]);
     bad("bad_bias_length.json", &["left", "bias", "3 entries"]);
-    bad("bad_negative_cap.json", &["left", "power_cap", ">= 0"]);
+    bad("bad_negative_cap.json", &["left", "power_cap", "is -3; a power cap must be 0 or within [1e-15, 1e15]"]);
     bad("bad_zero_weight.json", &["left", "weight[1]", "> 0"]);
     bad("bad_unknown_key.json", &["powercap", "power_cap"]);
     bad("bad_syntax.json", &[":2:74"]);
@@ -188,6 +188,12 @@ fn a_negative_count_or_seed_is_named_not_taken_for_a_flag() {
     let out = coload(&["validate", "models/tri_arm.xml", "--seed", "-1"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("`-1` is not a seed"), "{}", stderr(&out));
+    // --samples: 0 and -3 get the same wording, which states the minimum.
+    for bad in ["0", "-3"] {
+        let out = coload(&["validate", "models/tri_arm.xml", "--samples", bad]);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(stderr(&out).contains(&format!("`{bad}` is not a number of samples: give a whole number, 1 or more")), "{}", stderr(&out));
+    }
 }
 
 #[cfg(feature = "sim")]
@@ -294,4 +300,42 @@ fn ellipsoid_refuses_bad_settings() {
         assert!(err.contains("bad_settings.json") && err.contains("`tolerance`"), "{cmd}: {err}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_problem_file_key_misspelt_gets_did_you_mean_and_the_location_once() {
+    let dir = std::env::temp_dir().join(format!("coload_cli_misspelt_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("p.yaml");
+    let eye = "[[1,0,0,0,0,0],[0,1,0,0,0,0],[0,0,1,0,0,0],[0,0,0,1,0,0],[0,0,0,0,1,0],[0,0,0,0,0,1]]";
+    std::fs::write(&file, format!("object_wrench: [0, 0, 19.62, 0, 0, 0]\narms:\n  - jacobian: {eye}\n    bias: [0, 0, 0, 0, 0, 0]\n    powr_cap: 3\n")).unwrap();
+    let out = coload(&["distribute", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = stderr(&out);
+    assert!(e.contains("p.yaml:5:5: arms[0]: unknown field `powr_cap`") && e.contains("; did you mean `power_cap`?"), "{e}");
+    assert!(!e.contains(" at line 5 column 5"), "the location is given once: {e}");
+    let json = dir.join("p.json");
+    std::fs::write(&json, r#"{"object_wrench": [0, 0, 1, 0, 0, 0], "armz": []}"#).unwrap();
+    let e = stderr(&coload(&["distribute", json.to_str().unwrap()]));
+    assert!(e.contains("unknown field `armz`") && e.contains("did you mean `arms`?"), "{e}");
+}
+
+#[cfg(feature = "sim")]
+#[test]
+fn an_experiment_and_a_problem_file_given_to_the_other_command_say_so() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = coload(&["distribute", &format!("{root}/experiments/tri_arm_circle.yaml")]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = stderr(&out);
+    assert!(e.contains("this looks like an experiment file") && e.contains("`coload run` reads those"), "{e}");
+    let dir = std::env::temp_dir().join(format!("coload_cli_swapped_{}", std::process::id()));
+    let out = coload(&["run", &format!("{root}/experiments/distribute/tri_arm.yaml"), "--out", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = stderr(&out);
+    assert!(e.contains("this looks like a distribution problem file") && e.contains("`coload distribute` reads those"), "{e}");
+    // An experiment given to `validate`, which takes an MJCF scene.
+    let out = coload(&["validate", &format!("{root}/experiments/tri_arm_circle.yaml")]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let e = stderr(&out);
+    assert!(e.contains("cannot read the scene file: it is not MJCF (XML): it starts with `# The default demo") && e.contains("coload run"), "{e}");
 }

@@ -37,7 +37,7 @@ pub enum InputError {
     OutOfRange { arm: Option<String>, field: String, value: f64, limit: f64, inverse: bool },
 
     /// A power cap is negative.
-    #[error("arm `{arm}`: `power_cap` is {value}; a cap must be >= 0 (omit it for no cap)")]
+    #[error("arm `{arm}`: `power_cap` is {value}; a power cap must be 0 or within [1e-15, 1e15] (omit it for no cap)")]
     NegativeCap { arm: String, value: f64 },
 
     /// A weight or torque limit entry is zero or negative.

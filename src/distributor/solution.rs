@@ -124,7 +124,8 @@ pub struct Distribution {
     /// Constraints that bind at the returned distribution.
     #[serde(skip)]
     pub active_set: Vec<Active>,
-    /// The same, named as `a0:power`, `a1:j3:upper`, `a2:j0:lower` (arm name, joint index).
+    /// The same, named as `a0:power`, `a1:j3:upper`, `a2:j1:lower` (arm name, joint number from 1
+    /// in the arm's order, as the scenes' `a{k}_j{j}`).
     #[serde(rename = "active_set")]
     pub active_set_names: Vec<String>,
     /// `s*`: smallest common scale of the caps that makes the problem feasible (> 1:

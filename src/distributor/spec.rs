@@ -130,6 +130,32 @@ impl ProblemSpec {
     }
 }
 
+/// A parse message made to read like the experiment loader's: without serde_yaml's trailing
+/// ` at line L column C` (the location is already in front), with "did you mean" for a
+/// misspelt key (edit distance, a swap of neighbours one edit, case ignored), and saying so
+/// when the file is an experiment rather than a problem.
+fn tidy_parse_message(text: &str, line: usize, column: usize, message: String) -> String {
+    let mut m = message.strip_suffix(&format!(" at line {line} column {column}")).map_or(message.clone(), str::to_owned);
+    if let Some(rest) = m.find("unknown field `").map(|i| m[i + "unknown field `".len()..].to_owned()) {
+        let word = rest.split('`').next().unwrap_or_default().to_owned();
+        let names: Vec<&str> = m.split("expected one of ").nth(1).map_or_else(Vec::new, |l| l.split('`').skip(1).step_by(2).collect());
+        let lower = word.to_lowercase();
+        let best = names.iter().map(|n| (strsim::osa_distance(&lower, &n.to_lowercase()), *n)).min_by_key(|(d, _)| *d);
+        if let Some((d, name)) = best
+            && !word.is_empty()
+            && d <= (word.chars().count() / 3).max(1)
+        {
+            m = format!("{m}; did you mean `{name}`?");
+        }
+        // An experiment file has top-level keys a problem never has.
+        let experiment = text.lines().any(|l| ["scene:", "trajectory:", "duration:"].iter().any(|k| l.starts_with(k)));
+        if experiment {
+            m.push_str("; this looks like an experiment file (`scene`, `duration`, `trajectory`): `coload run` reads those, `coload distribute` distribution problems");
+        }
+    }
+    m
+}
+
 /// Read, parse and validate a problem file.
 ///
 /// # Errors
@@ -141,7 +167,7 @@ pub fn load(path: &Path) -> Result<(Problem, Settings), LoadError> {
         path: path.to_owned(),
         line,
         column,
-        message,
+        message: tidy_parse_message(&text, line, column, message),
     })?;
     let problem =
         spec.to_problem().map_err(|source| LoadError::Input { path: path.to_owned(), source })?;

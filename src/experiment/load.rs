@@ -281,6 +281,10 @@ impl Experiment {
             }
         }
         if let Err(e) = Distributor::new(s.distributor.settings.clone()) {
+            // Name the setting's own key (and its line), not the block.
+            if let crate::distributor::InputError::Setting { field, value, reason } = &e {
+                return Err(self.invalid(format!("distributor.settings.{field}"), format!("is {value}: {reason}")));
+            }
             return Err(self.invalid("distributor.settings", e.to_string()));
         }
         for (name, a) in &s.arms {

@@ -51,6 +51,28 @@ fn yaml_number(x: f64) -> String {
     }
 }
 
+/// `key` with every list index written `[i]` (as the checks' messages name list items:
+/// `trajectory.waypoints[1].time`) turned into the dotted `.i`, so that a path copied from a
+/// message works in `--set`; anything else is left as it is.
+pub(crate) fn dotted(key: &str) -> String {
+    let mut out = String::with_capacity(key.len() + 2);
+    let mut rest = key;
+    while let Some(open) = rest.find('[') {
+        let Some(close) = rest[open..].find(']').map(|c| open + c) else { break };
+        let index = &rest[open + 1..close];
+        if index.is_empty() || !index.bytes().all(|b| b.is_ascii_digit()) {
+            out.push_str(&rest[..=close]);
+        } else {
+            out.push_str(&rest[..open]);
+            out.push('.');
+            out.push_str(index);
+        }
+        rest = &rest[close + 1..];
+    }
+    out.push_str(rest);
+    out
+}
+
 impl Overrides {
     /// Every override, in the order applied.
     pub fn list(&self) -> Vec<Override> {
@@ -83,7 +105,7 @@ impl Override {
         if key.is_empty() {
             return Err(format!("`{text}` has no key before `=`; write KEY=VALUE, e.g. `--set distributor.method=socp`"));
         }
-        Ok(Override { key: key.to_owned(), value: value.to_owned(), origin: format!("--set {text}") })
+        Ok(Override { key: dotted(key), value: value.to_owned(), origin: format!("--set {text}") })
     }
 
     /// Put this override (number `index` in the experiment's list) into `root`.
@@ -91,7 +113,8 @@ impl Override {
     /// # Errors
     /// Why the key or the value is unusable (the message, without the origin).
     pub(crate) fn apply(&self, root: &mut Node, index: usize) -> Result<(), String> {
-        let path: Vec<&str> = self.key.split('.').collect();
+        let key = dotted(&self.key);
+        let path: Vec<&str> = key.split('.').collect();
         if path.iter().any(|s| s.trim().is_empty()) {
             return Err(format!("`{}` is not a key path; write dotted keys such as `distributor.method`", self.key));
         }
@@ -118,5 +141,21 @@ impl Experiment {
         let mut exp = Experiment::parse_with(&self.file, self.text, list)?;
         exp.generated_scene = generated;
         Ok(exp)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dotted;
+
+    #[test]
+    fn bracketed_list_indices_become_dotted() {
+        assert_eq!(dotted("trajectory.waypoints[1].time"), "trajectory.waypoints.1.time");
+        assert_eq!(dotted("a[0][12].b"), "a.0.12.b");
+        assert_eq!(dotted("arms.a1.power_cap"), "arms.a1.power_cap");
+        // Not an index: left for the key check to refuse, as typed.
+        assert_eq!(dotted("a[x].b"), "a[x].b");
+        assert_eq!(dotted("a[].b"), "a[].b");
+        assert_eq!(dotted("a[1"), "a[1");
     }
 }

@@ -156,6 +156,9 @@ pub(crate) fn message(path: &[String], kind: &DeErrorKind) -> (Vec<String>, Stri
             // The step has one key, the top-level one (it is also the control period).
             let hint = if field == "timestep" && path.first().is_some_and(|p| p == "mujoco") {
                 "; the integration step is the top-level `timestep`, not a `mujoco` key"
+            } else if path.len() == 1 && field == "object_wrench" {
+                // (`path` holds the field itself at the top level.)
+                "; this looks like a distribution problem file (`object_wrench`, arms with `jacobian` and `bias`): `coload distribute` reads those, `coload run` experiments"
             } else {
                 ""
             };

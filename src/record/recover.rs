@@ -80,6 +80,12 @@ pub fn recover(
     let input = input.as_ref();
     let output = output.as_ref();
     refuse_same_file(input, output)?;
+    if output.is_dir() {
+        // Renaming the finished temporary file onto a folder fails with "Not a directory".
+        let name = input.file_stem().map_or_else(|| "recovered".into(), |s| s.to_string_lossy().into_owned());
+        let hint = format!("is a folder: give the path of the file to write, e.g. {}", output.join(format!("{name}.recovered.mcap")).display());
+        return Err(RecordError::io(output, std::io::Error::new(std::io::ErrorKind::IsADirectory, hint)));
+    }
     // Check the input's magic before creating the output; keep its profile.
     let profile = match read_header(input)? {
         Some(h) => h.profile,

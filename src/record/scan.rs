@@ -183,10 +183,13 @@ pub(crate) fn scan_with(
         let len = u64::from_le_bytes(frame[1..].try_into().expect("8 bytes"));
         let remaining = file_len.saturating_sub(offset + FRAME_LEN);
         if len > remaining {
+            // A writer streaming a record (the `mcap` crate's open chunk) puts u64::MAX in its
+            // length until it finishes it: a placeholder, not a size.
+            let claim = if len == u64::MAX { "has no length yet (its writer had not finished it)".to_owned() } else { format!("claims {len} bytes") };
             return end(
                 offset,
                 StopReason::Truncated(format!(
-                    "the {} record at offset {offset} claims {len} bytes but only {remaining} \
+                    "the {} record at offset {offset} {claim} but only {remaining} bytes \
                      remain (cut off while it was being written)",
                     op_name(opcode)
                 )),

@@ -37,7 +37,7 @@ pub use plot::ScalingPlot;
 pub enum ScalingError {
     /// An option is out of range (`field` is the [`ScalingOptions`] field, which is also
     /// the `coload scaling` flag).
-    #[error("scaling: `{field}` {problem}; {fix}")]
+    #[error("scaling: `--{field}` {problem}; {fix}")]
     Options { field: &'static str, problem: String, fix: &'static str },
     /// The generator's problem was refused.
     #[error("scaling: {0}")]

@@ -215,7 +215,17 @@ impl Scene {
         if !path.is_file() {
             return Err(unreadable("not a regular file".into()));
         }
-        std::fs::read_to_string(&path).map_err(|e| unreadable(e.to_string()))?;
+        let text = std::fs::read_to_string(&path).map_err(|e| unreadable(e.to_string()))?;
+        // MJCF is XML: its first character is `<` (a declaration, a comment or the element).
+        // Anything else (most often an experiment file given where a scene goes) is said so
+        // rather than as tinyxml2's parse error on line 1.
+        let start = text.trim_start_matches('\u{feff}').trim_start();
+        if !start.is_empty() && !start.starts_with('<') {
+            let first: String = start.lines().next().unwrap_or_default().chars().take(40).collect();
+            return Err(unreadable(format!(
+                "it is not MJCF (XML): it starts with `{first}`; a scene is an MJCF file such as models/tri_arm.xml (an experiment file, YAML, is run with `coload run`)"
+            )));
+        }
         match path.to_str() {
             None => return Err(unreadable("the path is not valid UTF-8".into())),
             Some(s) if s.contains('\0') => return Err(unreadable("the path contains a NUL byte".into())),

@@ -51,6 +51,10 @@ fn dimensions(s: &StudySpec) -> Vec<(String, Vec<Vec<AxisValue>>)> {
     dims
 }
 
+/// The most points [`expand`] builds, beyond its limit, to count their baseline twins for its
+/// error.
+const COUNT_TWINS_UP_TO: u128 = 1_000_000;
+
 /// Expand `s`. `base_value(key)` is the base experiment's value of a baseline key the axes do
 /// not vary (its node, `None` when the base leaves it to the default); `max` the point limit.
 ///
@@ -62,13 +66,21 @@ pub fn expand(s: &StudySpec, base_value: &dyn Fn(&str) -> Option<Node>, max: usi
     let count: u128 = dims.iter().try_fold(1u128, |acc, (_, d)| acc.checked_mul(d.len() as u128)).unwrap_or(u128::MAX);
     let breakdown = if dims.is_empty() { "no axes: 1 point".to_owned() } else { dims.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>().join(" x ") };
     let too_many = |points: u128, breakdown: String| StudyError::TooManyPoints { file: s.file.clone(), points, breakdown, max };
+    let baseline = s.baseline.clone().unwrap_or_default();
+    // Over the limit: without a baseline that is the answer. With one, the points are built
+    // anyway (up to COUNT_TWINS_UP_TO) so that the error counts their twins too and the
+    // `--max-points` it suggests is enough; past that, each point's twin is counted as possible.
     if count > max as u128 {
-        return Err(too_many(count, breakdown));
+        if baseline.is_empty() {
+            return Err(too_many(count, breakdown));
+        }
+        if count > COUNT_TWINS_UP_TO {
+            return Err(too_many(count.saturating_mul(2), format!("{breakdown} = {count}, + up to {count} baseline twins")));
+        }
     }
     let mut axes: Vec<String> = dims.iter().flat_map(|(_, d)| d[0].iter().map(|v| v.key.clone())).collect();
     // Baseline keys no axis varies: every point gets the base's value, so that the table of
     // points has one column per key and the twins differ in it.
-    let baseline = s.baseline.clone().unwrap_or_default();
     let mut fixed = Vec::new();
     for b in &baseline {
         if !axes.contains(&b.key) {
@@ -98,6 +110,7 @@ pub fn expand(s: &StudySpec, base_value: &dyn Fn(&str) -> Option<Node>, max: usi
     if !baseline.is_empty() {
         pair(&mut points, &baseline, &axes);
         if points.len() > max {
+            // (Also when the points alone were over the limit: the total with their twins.)
             let added = points.iter().filter(|p| p.added).count();
             return Err(too_many(points.len() as u128, format!("{breakdown} = {count}, + {added} baseline twins")));
         }

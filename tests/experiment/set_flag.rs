@@ -59,6 +59,9 @@ fn bad_keys_and_values_name_the_override() {
     let err = refused("order", "set_waypoints.yaml", &["--set", "trajectory.waypoints.1.time=0.01"]);
     assert!(err.starts_with("coload: error: --set trajectory.waypoints.1.time=0.01: `trajectory.waypoints[1].time`: is 0.01 s"), "{err}");
     assert_has(&err, &["previous waypoint's time 0.02 s"]);
+    // The path as that message names it (`[1]`) works in --set too: the same check fires.
+    let err = refused("order_brackets", "set_waypoints.yaml", &["--set", "trajectory.waypoints[1].time=0.01"]);
+    assert!(err.starts_with("coload: error: --set trajectory.waypoints[1].time=0.01: `trajectory.waypoints[1].time`: is 0.01 s"), "{err}");
     // Not YAML.
     let err = refused("yaml", "minimal.yaml", &["--set", "seed=[1"]);
     assert_has(&err, &["--set seed=[1: `seed`", "is not a YAML value"]);

@@ -318,6 +318,14 @@ fn recovering_a_finished_file_copies_it_and_bad_input_is_refused() {
     assert_eq!(std::fs::read(&input).unwrap(), o.bytes, "the input is never modified");
     let err = recover(dir.join("missing.mcap"), dir.join("y.mcap")).unwrap_err();
     assert!(err.to_string().contains("missing.mcap"), "{err}");
+    // An output that is a folder is named as one, with a file path to give instead (the
+    // rename onto it used to fail with "Not a directory"), and nothing is left behind.
+    let folder = dir.join("out_folder");
+    std::fs::create_dir_all(&folder).unwrap();
+    let err = recover(&input, &folder).unwrap_err();
+    assert!(err.to_string().contains("is a folder: give the path of the file to write, e.g. "), "{err}");
+    assert!(err.to_string().contains("run.recovered.mcap"), "{err}");
+    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 0);
 }
 
 #[test]
@@ -362,4 +370,18 @@ fn a_killed_recorder_loses_only_the_open_chunk() {
         "{:?}",
         report.stop
     );
+
+    // A chunk cut off while its writer streamed it carries the placeholder length u64::MAX:
+    // said as such, not as a claim of 18446744073709551615 bytes.
+    let (at, _) = *record_starts(&o.bytes).iter().rev().find(|(_, op)| *op == mcap::records::op::CHUNK).expect("a chunk");
+    let at = at as usize;
+    let mut cut = o.bytes[..at + 9 + 100].to_vec();
+    cut[at + 1..at + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+    let streaming = dir.join("streaming.mcap");
+    std::fs::write(&streaming, &cut).unwrap();
+    let report = recover(&streaming, dir.join("streaming.recovered.mcap")).unwrap();
+    let StopReason::Truncated(why) = &report.stop else { panic!("{:?}", report.stop) };
+    assert!(why.contains("Chunk record at offset") || why.contains("chunk record at offset") || why.contains("record at offset"), "{why}");
+    assert!(why.contains("has no length yet (its writer had not finished it) but only 100 bytes remain"), "{why}");
+    assert!(!why.contains("18446744073709551615"), "{why}");
 }

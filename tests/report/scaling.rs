@@ -81,13 +81,13 @@ fn refused(args: &[&str], dir: &Path) -> String {
 fn bad_options_are_refused_naming_the_option() {
     let dir = out_dir("scaling_bad").join("out");
     let e = refused(&["--arms", "3,0"], &dir);
-    assert!(e.contains("`arms` holds 0") && e.contains("at least 1"), "{e}");
+    assert!(e.contains("`--arms` holds 0") && e.contains("at least 1"), "{e}");
     let e = refused(&["--arms", "4,8,4"], &dir);
-    assert!(e.contains("`arms` lists 4 twice"), "{e}");
+    assert!(e.contains("`--arms` lists 4 twice"), "{e}");
     let e = refused(&["--samples", "0"], &dir);
-    assert!(e.contains("`samples` is 0"), "{e}");
+    assert!(e.contains("`--samples` is 0"), "{e}");
     let e = refused(&["--methods", "dual,equal,dual"], &dir);
-    assert!(e.contains("`methods` names `dual` twice"), "{e}");
+    assert!(e.contains("`--methods` names `dual` twice"), "{e}");
     let e = refused(&["--methods", "dual,nope"], &dir);
     assert!(e.contains("unknown method `nope`") && e.contains("valid methods"), "{e}");
 }

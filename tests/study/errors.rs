@@ -60,6 +60,13 @@ fn too_many_points_are_refused_unless_allowed() {
     // The baseline twins count too.
     let e = error("too_many_twins", "base: BASE\nmax_points: 3\ngrid:\n  arms.a1.power_cap: [300, 330]\n", None);
     assert!(e.contains("expands to 4 points") && e.contains("+ 2 baseline twins"), "{e}");
+    // Points alone over the limit: the count (and the suggested limit) includes their twins,
+    // so the suggestion works (4 points + 2 twins: `--max-points 4` used to be suggested).
+    let body = "base: BASE\ngrid:\n  distributor.method: [dual, socp]\n  arms.a1.power_cap: [300, 330]\n";
+    let e = error("over_with_twins", &format!("max_points: 3\n{body}"), None);
+    assert!(e.contains("expands to 6 points (grid.distributor.method 2 x grid.arms.a1.power_cap 2 = 4, + 2 baseline twins), more than the limit of 3; raise it with `--max-points 6`"), "{e}");
+    let file = study("over_with_twins_allowed", body);
+    assert_eq!(prepare(&file, &fresh("over_with_twins_out"), Some(6)).unwrap().points.len(), 6);
 }
 
 #[test]

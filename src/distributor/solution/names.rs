@@ -1,5 +1,7 @@
-//! Names of active constraints as in JSON (`a0:power`, `a1:j3:upper`, `a2:j0:lower`), written
+//! Names of active constraints as in JSON (`a0:power`, `a1:j3:upper`, `a2:j1:lower`), written
 //! on every solve that reports an active set (the control loop's too), so without `fmt`.
+//! Joints are numbered from 1 in the arm's order, as the scenes name them (`a1:j3` is joint
+//! `a1_j3`, the arm's third; `models/README.md`).
 
 use super::Active;
 
@@ -21,7 +23,7 @@ pub(super) fn write_active_name(arms: &[String], a: &Active, out: &mut String) {
     out.push_str(&arms[arm]);
     if let Some(j) = joint {
         out.push_str(":j");
-        push_decimal(out, j);
+        push_decimal(out, j + 1);
     }
     out.push_str(side);
 }
@@ -41,12 +43,12 @@ mod tests {
     #[test]
     fn active_names_match_format() {
         let arms: Vec<String> = vec!["a0".into(), "left_arm".into()];
-        for joint in [0, 7, 9, 10, 42, 100, 12345] {
+        for joint in [0, 7, 8, 9, 10, 42, 99, 100, 12345] {
             for arm in 0..2 {
                 let cases = [
                     (Active::PowerCap { arm }, format!("{}:power", arms[arm])),
-                    (Active::TorqueUpper { arm, joint }, format!("{}:j{joint}:upper", arms[arm])),
-                    (Active::TorqueLower { arm, joint }, format!("{}:j{joint}:lower", arms[arm])),
+                    (Active::TorqueUpper { arm, joint }, format!("{}:j{}:upper", arms[arm], joint + 1)),
+                    (Active::TorqueLower { arm, joint }, format!("{}:j{}:lower", arms[arm], joint + 1)),
                 ];
                 for (a, want) in cases {
                     assert_eq!(active_name(&arms, &a), want);

@@ -117,7 +117,7 @@ fn edge_inputs() {
             // Unconstrained f_k = alpha / 3 = (1, 0, 0) would give tau_0,x = 1 > 0.5.
             assert_eq!(d.status, Status::Optimal, "{:?}", d.notes);
             assert_relative_eq!(d.torques[0][0], 0.5, epsilon = 1e-9);
-            assert_eq!(d.active_set_names, vec!["a0:j0:upper".to_string()]);
+            assert_eq!(d.active_set_names, vec!["a0:j1:upper".to_string()]);
         }
         if i == 2 {
             assert_eq!(d.status, Status::Optimal, "{:?}", d.notes);

@@ -107,7 +107,7 @@ fn binding_torque_limit_m1_by_hand() {
         let mu = d.multipliers.torque_limits.as_ref().unwrap();
         assert_relative_eq!(mu[0][0], 1.7 * sign, epsilon = 1e-7);
         assert!(mu[2][0].abs() < 1e-8);
-        let name = if sign > 0.0 { "a0:j0:upper" } else { "a0:j0:lower" };
+        let name = if sign > 0.0 { "a0:j1:upper" } else { "a0:j1:lower" };
         assert_eq!(d.active_set_names, vec![name.to_string()]);
     }
 }
@@ -167,7 +167,7 @@ fn binding_torque_limit_diagonal_m3_by_hand() {
             assert_relative_eq!(d.wrenches[(i, k)], f[k], epsilon = 1e-8);
         }
     }
-    assert_eq!(d.active_set_names, vec!["a0:j0:upper".to_string()]);
+    assert_eq!(d.active_set_names, vec!["a0:j1:upper".to_string()]);
     assert!(d.multipliers.torque_limits.as_ref().unwrap()[0][0] > 0.0);
 }
 
