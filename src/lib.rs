@@ -19,6 +19,7 @@ pub mod norms;
 pub mod record;
 pub mod report;
 pub mod robot;
+pub(crate) mod suggest;
 pub mod yaml_guard;
 
 #[cfg(feature = "sim")]

@@ -139,14 +139,7 @@ fn tidy_parse_message(text: &str, line: usize, column: usize, message: String) -
     if let Some(rest) = m.find("unknown field `").map(|i| m[i + "unknown field `".len()..].to_owned()) {
         let word = rest.split('`').next().unwrap_or_default().to_owned();
         let names: Vec<&str> = m.split("expected one of ").nth(1).map_or_else(Vec::new, |l| l.split('`').skip(1).step_by(2).collect());
-        let lower = word.to_lowercase();
-        let best = names.iter().map(|n| (strsim::osa_distance(&lower, &n.to_lowercase()), *n)).min_by_key(|(d, _)| *d);
-        if let Some((d, name)) = best
-            && !word.is_empty()
-            && d <= (word.chars().count() / 3).max(1)
-        {
-            m = format!("{m}; did you mean `{name}`?");
-        }
+        m = format!("{m}{}", crate::suggest::did_you_mean(&word, &names));
         // An experiment file has top-level keys a problem never has.
         let experiment = text.lines().any(|l| ["scene:", "trajectory:", "duration:"].iter().any(|k| l.starts_with(k)));
         if experiment {

@@ -197,18 +197,7 @@ fn one_of(names: &[&str]) -> String {
     format!("expected one of {}", list.join(", "))
 }
 
-/// `; did you mean `name`?` for the valid name nearest `word` (edit distance counting a swap of
-/// two neighbouring letters as one edit, `gird` for `grid`; case ignored) when it is close: at
-/// most a third of the word's letters (at least one) differ, or only the case does (`Euler`,
-/// MJCF's spelling, for `euler`). Empty otherwise.
-pub(crate) fn did_you_mean(word: &str, names: &[&str]) -> String {
-    let lower = word.to_lowercase();
-    let best = names.iter().map(|n| (strsim::osa_distance(&lower, &n.to_lowercase()), *n)).min_by_key(|(d, _)| *d);
-    match best {
-        Some((d, name)) if !word.is_empty() && d <= (word.chars().count() / 3).max(1) => format!("; did you mean `{name}`?"),
-        _ => String::new(),
-    }
-}
+pub(crate) use crate::suggest::did_you_mean;
 
 #[cfg(test)]
 mod tests {
