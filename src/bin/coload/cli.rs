@@ -222,11 +222,13 @@ pub(crate) struct SweepArgs {
 }
 
 /// A count (`--arms`): a whole number, said so for `-3` or `2.5` (the scene generator checks its range).
+#[cfg(feature = "sim")] // (`scene` and `validate` only)
 fn parse_count(s: &str) -> Result<usize, String> {
     s.trim().parse().map_err(|_| format!("`{s}` is not a count: give a whole number"))
 }
 
 /// `--samples`: a whole number 1 or more (0 is refused here, not later with another wording).
+#[cfg(feature = "sim")] // (`scene` and `validate` only)
 fn parse_samples(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
         Ok(n) if n >= 1 => Ok(n),
@@ -235,6 +237,7 @@ fn parse_samples(s: &str) -> Result<usize, String> {
 }
 
 /// A seed: a whole number from 0 to 2^64 - 1.
+#[cfg(feature = "sim")] // (`scene` and `validate` only)
 fn parse_seed(s: &str) -> Result<u64, String> {
     s.trim().parse().map_err(|_| format!("`{s}` is not a seed: give a whole number from 0 to 18446744073709551615"))
 }
