@@ -13,3 +13,23 @@ pub(crate) fn did_you_mean(word: &str, names: &[&str]) -> String {
         _ => String::new(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::did_you_mean;
+
+    #[test]
+    fn a_close_misspelling_gets_a_suggestion_and_a_distant_one_none() {
+        let names = ["pgs", "cg", "newton"];
+        assert_eq!(did_you_mean("newtn", &names), "; did you mean `newton`?");
+        assert_eq!(did_you_mean("gird", &["grid", "zip"]), "; did you mean `grid`?");
+        assert_eq!(did_you_mean("Newton", &names), "; did you mean `newton`?");
+        assert_eq!(did_you_mean("fast", &names), "");
+        assert_eq!(did_you_mean("", &names), "");
+        let ints = ["euler", "rk4", "implicit", "implicitfast"];
+        assert_eq!(did_you_mean("implicitfst", &ints), "; did you mean `implicitfast`?");
+        assert_eq!(did_you_mean("RK4", &ints), "; did you mean `rk4`?");
+        let keys = ["solver", "iterations", "tolerance", "ls_iterations"];
+        assert_eq!(did_you_mean("iteration", &keys), "; did you mean `iterations`?");
+    }
+}

@@ -135,11 +135,17 @@ impl ProblemSpec {
 /// misspelt key (edit distance, a swap of neighbours one edit, case ignored), and saying so
 /// when the file is an experiment rather than a problem.
 fn tidy_parse_message(text: &str, line: usize, column: usize, message: String) -> String {
-    let mut m = message.strip_suffix(&format!(" at line {line} column {column}")).map_or(message.clone(), str::to_owned);
-    if let Some(rest) = m.find("unknown field `").map(|i| m[i + "unknown field `".len()..].to_owned()) {
-        let word = rest.split('`').next().unwrap_or_default().to_owned();
+    let tail = format!(" at line {line} column {column}");
+    let mut m = match message.strip_suffix(&tail) {
+        Some(head) => head.to_owned(),
+        None => message,
+    };
+    const UNKNOWN: &str = "unknown field `";
+    if let Some(at) = m.find(UNKNOWN) {
+        let word = m[at + UNKNOWN.len()..].split('`').next().unwrap_or_default();
         let names: Vec<&str> = m.split("expected one of ").nth(1).map_or_else(Vec::new, |l| l.split('`').skip(1).step_by(2).collect());
-        m = format!("{m}{}", crate::suggest::did_you_mean(&word, &names));
+        let hint = crate::suggest::did_you_mean(word, &names);
+        m.push_str(&hint);
         // An experiment file has top-level keys a problem never has.
         let experiment = text.lines().any(|l| ["scene:", "trajectory:", "duration:"].iter().any(|k| l.starts_with(k)));
         if experiment {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use super::overrides::{Override, as_typed};
+use super::overrides::{Override, as_typed, dotted};
 use super::spec::{ArmSettings, ExperimentSpec, Feedback, Gains};
 use super::trajectory::TrajectorySpec;
 use crate::distributor::Distributor;
@@ -88,7 +88,7 @@ pub struct GeneratedScene {
 
 /// Split `a.b[2].c` into `["a", "b", "2", "c"]`.
 fn split_path(field: &str) -> Vec<String> {
-    field.replace('[', ".").replace(']', "").split('.').filter(|s| !s.is_empty()).map(str::to_owned).collect()
+    dotted(field).split('.').filter(|s| !s.is_empty()).map(str::to_owned).collect()
 }
 
 /// The first node in `node`'s subtree given outside the file.

@@ -21,7 +21,7 @@ pub(crate) mod load;
 pub mod mujoco;
 pub(crate) mod overrides;
 pub(crate) mod perturb;
-pub(crate) mod shape;
+mod shape;
 pub mod spec;
 pub mod trajectory;
 

@@ -53,7 +53,9 @@ fn yaml_number(x: f64) -> String {
 
 /// `key` with every list index written `[i]` (as the checks' messages name list items:
 /// `trajectory.waypoints[1].time`) turned into the dotted `.i`, so that a path copied from a
-/// message works in `--set`; anything else is left as it is.
+/// message works in `--set` (an [`Override`]'s key is dotted from [`Override::from_assignment`]
+/// on) and is found in the file by the same steps (`load.rs`, `split_path`); anything else is
+/// left as it is.
 pub(crate) fn dotted(key: &str) -> String {
     let mut out = String::with_capacity(key.len() + 2);
     let mut rest = key;
@@ -113,8 +115,7 @@ impl Override {
     /// # Errors
     /// Why the key or the value is unusable (the message, without the origin).
     pub(crate) fn apply(&self, root: &mut Node, index: usize) -> Result<(), String> {
-        let key = dotted(&self.key);
-        let path: Vec<&str> = key.split('.').collect();
+        let path: Vec<&str> = self.key.split('.').collect();
         if path.iter().any(|s| s.trim().is_empty()) {
             return Err(format!("`{}` is not a key path; write dotted keys such as `distributor.method`", self.key));
         }

@@ -197,7 +197,7 @@ fn one_of(names: &[&str]) -> String {
     format!("expected one of {}", list.join(", "))
 }
 
-pub(crate) use crate::suggest::did_you_mean;
+use crate::suggest::did_you_mean;
 
 #[cfg(test)]
 mod tests {
@@ -218,18 +218,7 @@ mod tests {
     }
 
     #[test]
-    fn a_close_misspelling_gets_a_suggestion_and_a_distant_one_none() {
-        let names = ["pgs", "cg", "newton"];
-        assert_eq!(did_you_mean("newtn", &names), "; did you mean `newton`?");
-        assert_eq!(did_you_mean("gird", &["grid", "zip"]), "; did you mean `grid`?");
-        assert_eq!(did_you_mean("Newton", &names), "; did you mean `newton`?");
-        assert_eq!(did_you_mean("fast", &names), "");
-        assert_eq!(did_you_mean("", &names), "");
-        let ints = ["euler", "rk4", "implicit", "implicitfast"];
-        assert_eq!(did_you_mean("implicitfst", &ints), "; did you mean `implicitfast`?");
-        assert_eq!(did_you_mean("RK4", &ints), "; did you mean `rk4`?");
-        let keys = ["solver", "iterations", "tolerance", "ls_iterations"];
-        assert_eq!(did_you_mean("iteration", &keys), "; did you mean `iterations`?");
+    fn an_unknown_value_gets_the_suggestion() {
         let msg = message(&p("mujoco"), &DeErrorKind::UnknownVariant { variant: "sprase".into(), expected: &["dense", "sparse", "auto"] }).1;
         assert_eq!(msg, "unknown value `sprase`, expected one of `dense`, `sparse`, `auto`; did you mean `sparse`?");
     }

@@ -22,7 +22,7 @@ use nalgebra::{DMatrix, Matrix3, Matrix6xX, Vector3, Vector6};
 
 use super::error::RobotError;
 use super::math::{Motion, Pose, SpatialInertia, axis_angle};
-use super::model::{Arm, ArmState, JointKind, TaskSpace};
+use super::model::{Arm, ArmState, JointKind, Offset, TaskSpace};
 
 fn six(lin: &Vector3<f64>, ang: &Vector3<f64>) -> Vector6<f64> {
     Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
@@ -80,15 +80,15 @@ impl Arm {
         let o = self.base().pos;
         let mut parent = *self.base();
         let mut dof = 0;
-        for (li, (link, &(rot_identity, pos_axis))) in self.links().iter().zip(&self.link_shape).enumerate() {
+        for (li, (link, &(rot_identity, offset))) in self.links().iter().zip(&self.link_shape).enumerate() {
             // A link frame not rotated from its parent's, or offset along one parent axis (most
             // MJCF arms, UR5e's), skips the products with the exact zeros and ones: the same
             // numbers up to the sign of a zero.
             let mut r = if rot_identity { parent.rot } else { parent.rot * link.rot };
-            let mut p = match pos_axis {
-                Some(None) => parent.pos,
-                Some(Some(k)) => parent.pos + parent.rot.column(k) * link.pos[k],
-                None => parent.pos + parent.rot * link.pos,
+            let mut p = match offset {
+                Offset::Zero => parent.pos,
+                Offset::Axis(k) => parent.pos + parent.rot.column(k) * link.pos[k],
+                Offset::General => parent.pos + parent.rot * link.pos,
             };
             for j in &link.joints {
                 // A joint along a body-frame coordinate axis through the body origin (most

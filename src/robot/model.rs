@@ -151,6 +151,17 @@ impl TaskSpace {
     }
 }
 
+/// A link's `pos` in its parent frame, as [`Arm::forward_kinematics`] uses it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Offset {
+    /// Exactly zero.
+    Zero,
+    /// On the parent's coordinate axis `k` (0, 1, 2): the other two entries exactly zero.
+    Axis(usize),
+    /// Anything else.
+    General,
+}
+
 /// A serial arm: base pose, links, grasp frame, gravity. Immutable after [`Arm::new`]
 /// validated it; to study model errors, copy [`Arm::links`], change them and build anew.
 #[derive(Debug, Clone, PartialEq)]
@@ -166,9 +177,8 @@ pub struct Arm {
     /// axis is exactly, if it is one, and whether its anchor is exactly zero.
     pub(crate) fk_shape: Vec<(Option<usize>, bool)>,
     /// Per link, for [`Arm::forward_kinematics`]: whether its `rot` is exactly the identity, and
-    /// the one coordinate axis its `pos` lies on exactly (`Some(None)`: `pos` is zero; `None`: a
-    /// general offset).
-    pub(crate) link_shape: Vec<(bool, Option<Option<usize>>)>,
+    /// the shape of its `pos`.
+    pub(crate) link_shape: Vec<(bool, Offset)>,
     mj_dof: Vec<usize>,
     mj_qpos: Vec<usize>,
 }
@@ -264,9 +274,9 @@ impl Arm {
             .map(|l| {
                 let nonzero: Vec<usize> = (0..3).filter(|&k| l.pos[k] != 0.0).collect();
                 let pos = match nonzero.as_slice() {
-                    [] => Some(None),
-                    [k] => Some(Some(*k)),
-                    _ => None,
+                    [] => Offset::Zero,
+                    [k] => Offset::Axis(*k),
+                    _ => Offset::General,
                 };
                 (l.rot == Matrix3::identity(), pos)
             })

@@ -236,7 +236,7 @@ pub fn parse(file: &Path, text: String) -> Result<StudySpec, StudyError> {
             }
             _ => {
                 let valid = KEYS.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
-                return Err(at.invalid(k, key, format!("unknown key `{key}`, expected one of {valid}{}", crate::experiment::shape::did_you_mean(key, KEYS))));
+                return Err(at.invalid(k, key, format!("unknown key `{key}`, expected one of {valid}{}", crate::suggest::did_you_mean(key, KEYS))));
             }
         }
     }
@@ -283,7 +283,7 @@ fn seed_axis(at: &At<'_>, node: &Node) -> Result<Axis, StudyError> {
                 "from" => from = at.uint(v, "seed.from", "the first seed")?,
                 "count" => count = Some((at.uint(v, "seed.count", "how many seeds")?, v)),
                 other => {
-                    return Err(at.invalid(k, "seed", format!("unknown key `{other}`, expected one of `from`, `count`{}", crate::experiment::shape::did_you_mean(other, &["from", "count"]))));
+                    return Err(at.invalid(k, "seed", format!("unknown key `{other}`, expected one of `from`, `count`{}", crate::suggest::did_you_mean(other, &["from", "count"]))));
                 }
             }
         }

@@ -106,20 +106,24 @@ pub(super) fn solver_hint(m: &crate::experiment::mujoco::MujocoSpec) -> String {
     )
 }
 
-/// Why the feedback is likely unstable at step `dt`, for a divergence message (empty when
-/// it is not): a PD loop sampled at `dt` is stable only while `kp dt^2` and `kd dt` are well
-/// below 1.
-pub(super) fn gains_hint(feedback: &Feedback, dt: f64) -> String {
-    let Feedback::Pd { position, orientation } = feedback else { return String::new() };
+/// Why the feedback is likely unstable at step `dt` (`None` when it is not): a PD loop sampled
+/// at `dt` is stable only while `kp dt^2` and `kd dt` are well below 1. The sentence of the
+/// `unstable_gains` warning and of a divergence's hint ([`gains_hint`]).
+pub(super) fn unstable_gains(feedback: &Feedback, dt: f64) -> Option<String> {
+    let Feedback::Pd { position, orientation } = feedback else { return None };
     let kp = position.kp.max(orientation.kp);
     let kd = position.kd.max(orientation.kd);
     let (a, b) = (kp * dt * dt, kd * dt);
-    if a > 0.5 || b > 1.0 {
+    (a > 0.5 || b > 1.0).then(|| {
         format!(
-            "; the feedback is unstable at this timestep: kp dt^2 = {a:.3} and kd dt = {b:.3} \
+            "the feedback is unstable at this timestep: kp dt^2 = {a:.3} and kd dt = {b:.3} \
              (a sampled PD loop needs both well below 1): lower control.feedback or the timestep"
         )
-    } else {
-        String::new()
-    }
+    })
+}
+
+/// [`unstable_gains`] as the tail of a divergence message (`; ...`), empty when the gains are
+/// stable.
+pub(super) fn gains_hint(feedback: &Feedback, dt: f64) -> String {
+    unstable_gains(feedback, dt).map_or_else(String::new, |why| format!("; {why}"))
 }

@@ -128,13 +128,12 @@ fn motor_warnings(plan: &RunPlan) -> Option<crate::report::warnings::Warning> {
 }
 
 /// The `unstable_gains` warning, when the feedback's gains are unstable at the timestep
-/// (`actuate::gains_hint`): known before the first step, and said even when the run is too
+/// (`actuate::unstable_gains`): known before the first step, and said even when the run is too
 /// short to diverge (a 0.3 s run at `kp dt^2 = 1000` completed with powers of 1e13 and no word).
 fn gain_warning(plan: &RunPlan) -> Option<crate::report::warnings::Warning> {
     use crate::report::warnings::{Warning, WarningKind};
-    let hint = super::actuate::gains_hint(&plan.experiment.spec.control.feedback, plan.dt);
-    let text = hint.strip_prefix("; ")?;
-    Some(Warning { kind: WarningKind::UnstableGains, steps: 0, message: format!("control.feedback: {text}") })
+    let why = super::actuate::unstable_gains(&plan.experiment.spec.control.feedback, plan.dt)?;
+    Some(Warning { kind: WarningKind::UnstableGains, steps: 0, message: format!("control.feedback: {why}") })
 }
 
 #[cfg(test)]

@@ -119,36 +119,35 @@ impl Accumulators {
             ));
         }
         let mut fast = None;
+        // (With clamped actuators the plan was not applied, which alone makes the transmitted
+        // wrench differ from it: `actuator_clamped` says so instead.)
         if let Some((e, k)) = self.start_wrench
             && e > START_WRENCH_LIMIT
             && self.clamped_steps == 0
-            && let Some(first) = self.first_wrench
-            && first < SETTLED_START_LIMIT
         {
-            // Settled at t = 0, then off: the motion's doing, which no settle helps.
-            fast = Some(Warning {
-                kind: WarningKind::FastStart,
-                steps: 0,
-                message: format!(
-                    "the planned-vs-transmitted wrench error reached {} in the first {START_WINDOW_S} s (at t = {} s), above {}, although the welds had taken up the load (at t = 0 it was {}): MuJoCo's soft welds lag the trajectory's fast start, which a longer control.settle does not help; start more gently (a later first waypoint, a ramp) or stiffen the welds (their solref)",
+            // `push_start_wrench` sets the first tick's error with the largest.
+            let first = self.first_wrench.unwrap_or(e);
+            if first < SETTLED_START_LIMIT {
+                // Settled at t = 0, then off: the motion's doing, which no settle helps.
+                fast = Some(Warning {
+                    kind: WarningKind::FastStart,
+                    steps: 0,
+                    message: format!(
+                        "the planned-vs-transmitted wrench error reached {} in the first {START_WINDOW_S} s (at t = {} s), above {}, although the welds had taken up the load (at t = 0 it was {}): MuJoCo's soft welds lag the trajectory's fast start, which a longer control.settle does not help; start more gently (a later first waypoint, a ramp) or stiffen the welds (their solref)",
+                        percent(e),
+                        t(k),
+                        percent(START_WRENCH_LIMIT),
+                        percent(first)
+                    ),
+                });
+            } else {
+                short.push(format!(
+                    "the welds had not taken up the load when the run started: the planned-vs-transmitted wrench error reached {} in the first {START_WINDOW_S} s (at t = {} s), above {}; raise control.settle (now {settle} s; a 64-arm ring needs about 0.5 s: its start transient decays with a time constant of about 75 ms)",
                     percent(e),
                     t(k),
-                    percent(START_WRENCH_LIMIT),
-                    percent(first)
-                ),
-            });
-        } else if let Some((e, k)) = self.start_wrench
-            && e > START_WRENCH_LIMIT
-            && self.clamped_steps == 0
-        {
-            // (With clamped actuators the plan was not applied, which alone makes the
-            // transmitted wrench differ from it: `actuator_clamped` says so instead.)
-            short.push(format!(
-                "the welds had not taken up the load when the run started: the planned-vs-transmitted wrench error reached {} in the first {START_WINDOW_S} s (at t = {} s), above {}; raise control.settle (now {settle} s; a 64-arm ring needs about 0.5 s: its start transient decays with a time constant of about 75 ms)",
-                percent(e),
-                t(k),
-                percent(START_WRENCH_LIMIT)
-            ));
+                    percent(START_WRENCH_LIMIT)
+                ));
+            }
         }
         if !short.is_empty() {
             w.push(Warning { kind: WarningKind::ShortSettle, steps: 0, message: short.join("; ") });
