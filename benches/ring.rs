@@ -38,6 +38,13 @@
 //! time other processes held the core, which differs between entries and rounds, the thread
 //! clock does not; contention for the caches still counts in both). For one core:
 //! `taskset -c 1 cargo bench --bench ring`.
+//!
+//! With the cargo feature `section-timing` (`cargo bench --bench ring --features
+//! section-timing`) it also prints where each step's time goes inside the timed harness runs,
+//! section by section (`coload::sim::run::sections`: `mj_step1`, the trajectory, the
+//! controller, the distributor, ..., `mj_step2`), as shares of the bare loop's `mj_step`
+//! timed with the same clock; the marks (eleven time-stamp reads a step) add about 1 % to
+//! every entry, the bare one included.
 #![cfg(feature = "sim")]
 
 use std::hint::black_box;
@@ -45,6 +52,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use coload::experiment::Experiment;
+use coload::sim::run::sections::{self, Section, Totals};
 use coload::sim::run::{RunOptions, RunPlan, plan, run};
 use coload::sim::scene_gen::{ring_scene, with_object_last};
 use mujoco_rs::prelude::*;
@@ -142,7 +150,9 @@ fn bare(clock: Clock, model: &MjModel, key: usize, ctrl: &[f64]) -> (f64, Vec<f6
     let t0 = clock.now();
     for u in ctrl.chunks_exact(nu) {
         data.ctrl_mut().copy_from_slice(u);
+        sections::start();
         data.step();
+        sections::mark(Section::Bare);
     }
     let t = clock.now() - t0;
     (t, black_box(data.qpos().to_vec()))
@@ -185,6 +195,8 @@ struct Entry {
     hold: Vec<f64>,
     /// bare, harness, bare_held, bare_object_last.
     times: [Vec<f64>; 4],
+    /// The sections' totals over the timed bare and harness runs (feature `section-timing`).
+    sections: Totals,
 }
 
 fn main() {
@@ -214,12 +226,13 @@ fn main() {
             let nu = model.nu() as usize;
             assert_eq!(ctrl.len(), (plan.steps + settle) * nu, "one control vector a step");
             let hold = ctrl[..nu].to_vec();
-            Entry { model_name, arms: n, nv: model.nv() as usize, steps: plan.steps + settle, dt: plan.dt, key: plan.scene.layout().grasp_key, plan, model, last, ctrl, final_qpos, hold, times: Default::default() }
+            Entry { model_name, arms: n, nv: model.nv() as usize, steps: plan.steps + settle, dt: plan.dt, key: plan.scene.layout().grasp_key, plan, model, last, ctrl, final_qpos, hold, times: Default::default(), sections: [0; 11] }
         })
         .collect();
     eprintln!("ring bench: arms {arms:?}, control.model {models:?}, {seconds} s simulated per run, {rounds} rounds, {clock:?} clock");
     for r in 0..rounds {
         for e in &mut entries {
+            sections::take(); // the capture run's and the previous entry's held loops
             let (t, q) = bare(clock, &e.model, e.key, &e.ctrl);
             e.times[0].push(t);
             assert!(q == e.final_qpos, "{} arms, {}: the bare replay did not end in the harness's final state", e.arms, e.model_name);
@@ -227,6 +240,9 @@ fn main() {
             let s = run(&e.plan, None, RunOptions::default()).expect("run");
             e.times[1].push(clock.now() - t0);
             assert_eq!(s.steps, e.plan.steps, "the run stopped early: {:?}", s.status);
+            for (a, b) in e.sections.iter_mut().zip(sections::take()) {
+                *a += b;
+            }
             e.times[2].push(bare_held(clock, &e.model, e.key, &e.hold, e.steps));
             if let Some(last) = &e.last {
                 e.times[3].push(bare_held(clock, last, e.key, &e.hold, e.steps));
@@ -261,5 +277,33 @@ fn main() {
             println!("per-step ratio {n1}/{n0} arms, {m}: harness {:.1}, bare {:.1}", h1 / h0, b1 / b0);
         }
     }
+    if sections::ENABLED {
+        print_sections(&entries, rounds);
+    }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Per entry, each section's clock units per step (settle included, as in the bare loop) and
+/// its share of the bare loop's step; then MuJoCo's two halves inside the harness over its bare
+/// step, and the harness's own sections together.
+fn print_sections(entries: &[Entry], rounds: usize) {
+    println!();
+    println!("Sections (feature section-timing), per step, as shares of the bare loop's mj_step (clock: {}):", if cfg!(target_arch = "x86_64") { "rdtsc" } else { "ns" });
+    print!("| model | arms |");
+    for s in Section::ALL {
+        print!(" {} |", s.name());
+    }
+    println!(" MuJoCo in the harness | the harness's own |");
+    println!("|---|---|{}---|---|", "---|".repeat(Section::ALL.len()));
+    for e in entries {
+        let per_step = |s: Section| e.sections[s as usize] as f64 / (e.steps * rounds) as f64;
+        let bare = per_step(Section::Bare);
+        print!("| {} | {} |", e.model_name, e.arms);
+        for s in Section::ALL {
+            print!(" {:.0} ({:.3}) |", per_step(s), per_step(s) / bare);
+        }
+        let mujoco = (per_step(Section::Step1) + per_step(Section::Step2)) / bare;
+        let own: f64 = Section::ALL.iter().filter(|s| !s.is_mujoco()).map(|&s| per_step(s)).sum::<f64>() / bare;
+        println!(" {mujoco:.3} | {own:.3} |");
+    }
 }

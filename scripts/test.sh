@@ -9,3 +9,5 @@ scripts/install_pytools.sh
 cargo build --locked --no-default-features --lib   # the pure library alone: no MuJoCo, no CLI crates
 cargo test --locked --no-default-features --features cli
 cargo test --locked
+# The section timer of the ring bench (off in every other build): its own unit tests.
+cargo test --locked --lib --features section-timing sim::run::sections

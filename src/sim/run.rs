@@ -42,6 +42,7 @@ pub(crate) mod output;
 pub(crate) mod plan;
 mod record;
 mod schedule;
+pub mod sections;
 pub mod schemas;
 pub(crate) mod series;
 mod setup_cache;

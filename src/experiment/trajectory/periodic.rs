@@ -158,6 +158,8 @@ pub(crate) struct LissajousPath {
     omega: [f64; 3],
     /// Phases (rad).
     phase: [f64; 3],
+    /// `sin phi_i`, the offset that starts the figure at `p0` (computed once).
+    sin_phase: [f64; 3],
     /// Envelope ramp duration (s), `>= 0`.
     ramp: f64,
     /// Optional orientation oscillation.
@@ -174,7 +176,7 @@ impl LissajousPath {
         orientation: Option<&OrientationSpec>,
     ) -> Result<LissajousPath, TrajectoryError> {
         let mut out =
-            LissajousPath { amplitude: [0.0; 3], omega: [0.0; 3], phase: [0.0; 3], ramp: 0.0, orientation: None };
+            LissajousPath { amplitude: [0.0; 3], omega: [0.0; 3], phase: [0.0; 3], sin_phase: [0.0; 3], ramp: 0.0, orientation: None };
         for i in 0..3 {
             out.amplitude[i] = non_negative(
                 &|| format!("{ROOT}.amplitude[{i}]"),
@@ -190,6 +192,7 @@ impl LissajousPath {
                     "give the frequency as a magnitude; add 180 to `phase_deg` to reverse the axis",
                 )?;
             out.phase[i] = finite(&|| format!("{ROOT}.phase_deg[{i}]"), phase_deg[i])?.to_radians();
+            out.sin_phase[i] = out.phase[i].sin();
         }
         let slowest = frequency_hz.iter().copied().filter(|f| *f > 0.0).fold(f64::INFINITY, f64::min);
         let default_ramp = if slowest.is_finite() { 1.0 / slowest } else { 0.0 };
@@ -210,7 +213,7 @@ impl LissajousPath {
         let mut out = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
         for i in 0..3 {
             let mut g = sinusoid(t, self.omega[i], self.phase[i]);
-            g.value -= self.phase[i].sin();
+            g.value -= self.sin_phase[i];
             let p = env.mul(g.scale(self.amplitude[i]));
             out.0[i] = p.value;
             out.1[i] = p.rate;

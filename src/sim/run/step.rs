@@ -20,6 +20,7 @@ use crate::robot::math::pose_error;
 use crate::sim::controller::{Controller, object_state};
 use super::measure::{compares_models, measure, oracle_terms};
 use super::limits::{ActiveLimit, LimitMonitor};
+use super::sections::{self, Section};
 use crate::sim::oracle::Oracle;
 use crate::sim::run::plan::RunPlan;
 
@@ -82,7 +83,9 @@ impl Stepper<'_> {
             Phase::Run(i) => (false, i),
         };
         let stop_as = |status: RunStatus, reason: String| EarlyStop { status, reason, step, settling, recording: false };
+        sections::start();
         data.step1();
+        sections::mark(Section::Step1);
         let t = data.time();
         // Where, for a message (built only when the step stops).
         let at = || if settling { "while settling".to_owned() } else { format!("at t = {} s", crate::report::summary::steps_to_time(step, plan.dt)) };
@@ -96,6 +99,7 @@ impl Stepper<'_> {
             None => desired_p,
             Some(o) => desired_p.of_attached_frame(o),
         };
+        sections::mark(Section::Trajectory);
         let (accel, err_o) = commanded_acceleration(&desired, &pose, &twist, spec.control.feedback.pose_gains());
         let err = if to_origin.is_none() { err_o } else { pose_error(&desired_p.pose, &pose.compose(&plan.reference)) };
         let (pos_err, rot_err) = (err.fixed_rows::<3>(0).norm(), err.fixed_rows::<3>(3).norm());
@@ -131,15 +135,19 @@ impl Stepper<'_> {
             qvel0.copy_from_slice(data.qvel());
             warm0.copy_from_slice(data.qacc_warmstart());
         }
+        sections::mark(Section::Feedback);
         ctl.compute(lay, &plan.arms, data, &pose, &twist, &accel, oracle, scratch)
             .map_err(|e| unstable(format!("controller {}: {e}", at())))?;
+        sections::mark(Section::Controller);
         if record {
             oracle_terms(plan, data, oracle, ctl, &accel, &pose, qacc_cmd).map_err(|e| stop_as(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
         }
+        sections::mark(Section::OracleTerms);
         let problem = ctl.problem();
         let method = spec.distributor.method;
         let solved = if record { at_tick.solve(problem, method) } else { between_ticks.solve(problem, method) };
         let d = solved.map_err(|e| stop_as(RunStatus::Failed, format!("distributor {}: {e}", at())))?;
+        sections::mark(Section::Distributor);
         if d.status == Status::Singular {
             let arm = d.singular_arm.map_or_else(String::new, |(k, c)| format!(": arm `{}` condition {}", plan.arms[k].name, fmt_condition(c)));
             return Err(unstable(format!("distributor singular {}{arm}", at())));
@@ -166,7 +174,9 @@ impl Stepper<'_> {
                 a.push(step, ArmStep { power: d.powers[k], torque_utilisation: d.torque_utilisation[k], clamped: clamped[k] }, infeasible);
             }
         }
+        sections::mark(Section::Accounting);
         data.step2();
+        sections::mark(Section::Step2);
         if !settling {
             *steps_done = step + 1;
         }
@@ -196,6 +206,7 @@ impl Stepper<'_> {
                 }
             }
         }
+        sections::mark(Section::Limits);
         if record {
             let (wrench_err, obj_err) = measure(plan, data, compares_models(plan).then(|| oracle.terms()), ctl, d, observer.is_some().then_some(&mut ticks[..]), tally)
                 .map_err(|e| stop_as(RunStatus::Failed, format!("measurement {}: {e}", at())))?;
@@ -234,6 +245,7 @@ impl Stepper<'_> {
         {
             obs.visual(t, data, due).map_err(|e| super::finish::recording_stop(&*e, step, format!("recording failed {}", at())))?;
         }
+        sections::mark(Section::Measure);
         limit_stop.map_or(Ok(()), Err)
     }
 }
