@@ -120,6 +120,9 @@ pub struct ScalingRow {
     pub min_ns: Option<u64>,
     /// Samples whose status was not `optimal` (infeasible caps, singular, iteration limit).
     pub not_optimal: usize,
+    /// Those samples by status (`infeasible`, `singular`, `iteration_limit`), in name order;
+    /// the counts sum to `not_optimal`.
+    pub not_optimal_by_status: std::collections::BTreeMap<&'static str, usize>,
     /// Why the row was not measured.
     pub skipped: Option<String>,
 }
@@ -165,6 +168,7 @@ pub fn measure(opts: &ScalingOptions, mut progress: impl FnMut(usize, usize)) ->
                 p99_ns: None,
                 min_ns: None,
                 not_optimal: 0,
+                not_optimal_by_status: Default::default(),
                 skipped: None,
             };
             if let Some(reason) = skip_reason(method, n, &opts.settings) {
@@ -179,6 +183,7 @@ pub fn measure(opts: &ScalingOptions, mut progress: impl FnMut(usize, usize)) ->
                     let d = solver.solve(p, method)?;
                     if d.status != Status::Optimal {
                         row.not_optimal += 1;
+                        *row.not_optimal_by_status.entry(d.status.as_str()).or_default() += 1;
                     }
                     times.push(d.solve_time_ns);
                 }
@@ -272,11 +277,16 @@ pub fn page(rows: &[ScalingRow], opts: &ScalingOptions) -> String {
     if !odd.is_empty() {
         s.push_str("\nSamples whose status was not `optimal` (timed all the same):\n\n");
         for r in odd {
-            let _ = writeln!(s, "- `{}`, N = {}: {} of {}", r.method, r.arms, r.not_optimal, r.samples);
+            let _ = writeln!(s, "- `{}`, N = {}: {} of {} ({})", r.method, r.arms, r.not_optimal, r.samples, by_status(r));
         }
     }
     s.push_str("\n![Solver time against N](scaling.png)\n");
     s
+}
+
+/// A row's non-optimal samples by status: `infeasible 2, iteration_limit 1`.
+fn by_status(r: &ScalingRow) -> String {
+    r.not_optimal_by_status.iter().map(|(s, n)| format!("{s} {n}")).collect::<Vec<_>>().join(", ")
 }
 
 /// What [`write()`] wrote.
@@ -358,5 +368,31 @@ mod tests {
         assert!(csv.lines().nth(4).unwrap().starts_with("paper,5,0,,,,0,\"paper visits"));
         let md = to_markdown(&rows, &opts.methods, &opts.arms);
         assert!(md.lines().nth(3).unwrap().ends_with(" - |"), "{md}");
+    }
+
+    /// One Newton iteration is not enough for `dual` on the generator's capped problems: the
+    /// samples that stop there are counted by status, and the page lists them so.
+    #[test]
+    fn samples_that_are_not_optimal_are_counted_by_status() {
+        let opts = ScalingOptions {
+            methods: vec![Method::Dual, Method::Unconstrained],
+            arms: vec![6],
+            samples: 4,
+            warmup: 0,
+            settings: Settings { max_iterations: 1, ..Settings::default() },
+            ..ScalingOptions::default()
+        };
+        let rows = measure(&opts, |_, _| {}).unwrap();
+        let dual = &rows[0];
+        assert!(dual.not_optimal > 0, "{dual:?}");
+        assert_eq!(dual.not_optimal_by_status.values().sum::<usize>(), dual.not_optimal, "{dual:?}");
+        assert!(dual.not_optimal_by_status.keys().all(|s| *s != "optimal"), "{dual:?}");
+        let unconstrained = &rows[1];
+        assert_eq!((unconstrained.not_optimal, unconstrained.not_optimal_by_status.len()), (0, 0));
+        let md = page(&rows, &opts);
+        let line = md.lines().find(|l| l.starts_with("- `dual`, N = 6:")).unwrap_or_else(|| panic!("{md}"));
+        assert_eq!(line, format!("- `dual`, N = 6: {} of 4 ({})", dual.not_optimal, by_status(dual)), "{md}");
+        assert!(line.contains("iteration_limit"), "{line}");
+        assert!(!md.contains("`unconstrained`, N = 6:"), "{md}");
     }
 }
