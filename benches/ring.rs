@@ -226,7 +226,7 @@ fn main() {
             let nu = model.nu() as usize;
             assert_eq!(ctrl.len(), (plan.steps + settle) * nu, "one control vector a step");
             let hold = ctrl[..nu].to_vec();
-            Entry { model_name, arms: n, nv: model.nv() as usize, steps: plan.steps + settle, dt: plan.dt, key: plan.scene.layout().grasp_key, plan, model, last, ctrl, final_qpos, hold, times: Default::default(), sections: [0; 11] }
+            Entry { model_name, arms: n, nv: model.nv() as usize, steps: plan.steps + settle, dt: plan.dt, key: plan.scene.layout().grasp_key, plan, model, last, ctrl, final_qpos, hold, times: Default::default(), sections: Totals::default() }
         })
         .collect();
     eprintln!("ring bench: arms {arms:?}, control.model {models:?}, {seconds} s simulated per run, {rounds} rounds, {clock:?} clock");

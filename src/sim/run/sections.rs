@@ -82,17 +82,20 @@ impl Section {
 }
 
 /// The totals of every section (clock units, see the module docs), indexed as [`Section::ALL`].
-pub type Totals = [u64; 11];
+pub type Totals = [u64; Section::ALL.len()];
+
+/// Totals of nothing.
+const ZERO: Totals = [0; Section::ALL.len()];
 
 #[cfg(feature = "section-timing")]
 mod imp {
     use std::cell::Cell;
 
-    use super::{Section, Totals};
+    use super::{Section, Totals, ZERO};
 
     thread_local! {
         static LAST: Cell<u64> = const { Cell::new(0) };
-        static TOTALS: Cell<Totals> = const { Cell::new([0; 11]) };
+        static TOTALS: Cell<Totals> = const { Cell::new(ZERO) };
     }
 
     #[inline(always)]
@@ -126,13 +129,13 @@ mod imp {
     }
 
     pub fn take() -> Totals {
-        TOTALS.replace([0; 11])
+        TOTALS.replace(ZERO)
     }
 }
 
 #[cfg(not(feature = "section-timing"))]
 mod imp {
-    use super::{Section, Totals};
+    use super::{Section, Totals, ZERO};
 
     #[inline(always)]
     pub fn start() {}
@@ -141,7 +144,7 @@ mod imp {
     pub fn mark(_: Section) {}
 
     pub fn take() -> Totals {
-        [0; 11]
+        ZERO
     }
 }
 
@@ -193,8 +196,8 @@ mod tests {
             assert!(t[Section::Distributor as usize] > 0, "{t:?}");
             assert!(t.iter().enumerate().all(|(i, &v)| v == 0 || i == Section::Distributor as usize), "{t:?}");
         } else {
-            assert_eq!(t, [0; 11]);
+            assert_eq!(t, ZERO);
         }
-        assert_eq!(take(), [0; 11], "take clears");
+        assert_eq!(take(), ZERO, "take clears");
     }
 }
